@@ -15,6 +15,7 @@ import os
 import sys
 import tempfile
 import tomllib
+import xml.etree.ElementTree as ET
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -89,6 +90,16 @@ class InputChannel:
     fault_prefix: str | None = None
     actuator: str | None = None
     limits: tuple[str, ...] = ()
+    jsbsim_input_per_unit: float | None = None  # JSBSim pilot input (norm) per paper unit
+
+    @property
+    def pilot_per_unit(self) -> float:
+        """Norm of JSBSim's standard pilot input per paper unit (FGLinearization's input)."""
+        return (
+            self.command_per_unit
+            if self.jsbsim_input_per_unit is None
+            else (self.jsbsim_input_per_unit)
+        )
 
 
 @dataclass(frozen=True)
@@ -137,6 +148,7 @@ _INPUT_KEYS = {
     "unit",
     "command",
     "command_per_unit",
+    "jsbsim_input_per_unit",
     "position",
     "position_per_unit",
     "fault_prefix",
@@ -213,6 +225,7 @@ def _channel_from_dict(name: str, raw: dict[str, Any], path: Path) -> InputChann
             fault_prefix=raw.get("fault_prefix"),
             actuator=raw.get("actuator"),
             limits=tuple(raw.get("limits", ())),
+            jsbsim_input_per_unit=raw.get("jsbsim_input_per_unit"),
         )
     except KeyError as exc:
         raise AftcError(f"{path}: inputs.{name}: missing key {exc}") from None
@@ -387,6 +400,55 @@ class Simulation:
         }
         return {k: self.get(v) for k, v in names.items()}
 
+    # --- linearisation support ---------------------------------------------
+    def jsbsim_linearization(self) -> dict[str, Any]:
+        """JSBSim's own ``FGLinearization`` here (it freezes dt: use a throwaway simulation)."""
+        with _quiet_stdout():
+            lin = jsbsim.FGLinearization(self._fdm)
+        return {
+            "A": [list(map(float, row)) for row in lin.system_matrix],
+            "B": [list(map(float, row)) for row in lin.input_matrix],
+            "x_names": list(lin.x_names),
+            "x_units": list(lin.x_units),
+            "u_names": list(lin.u_names),
+            "u_units": list(lin.u_units),
+        }
+
+    def engine_spools(self) -> list[dict[str, float]]:
+        """Idle and maximum N1/N2 of each turbine engine, read from its engine file."""
+        return [_turbine_spool_limits(f) for f in self._engine_files()]
+
+    def _engine_files(self) -> list[Path]:
+        model_dir = self._model_dir()
+        tree = ET.parse(model_dir / f"{self.profile.model}.xml")
+        files = []
+        for engine in tree.getroot().iter("engine"):
+            name = engine.get("file", "")
+            for folder in (
+                model_dir / "Engines",
+                model_dir,
+                Path(jsbsim.get_default_root_dir()) / "engine",
+            ):
+                if (folder / f"{name}.xml").is_file():
+                    files.append(folder / f"{name}.xml")
+                    break
+            else:
+                raise AftcError(f"engine file {name}.xml of {self.profile.model} not found")
+        return files
+
+    def _model_dir(self) -> Path:
+        if self.profile.source == "aftc-jsb":
+            return aircraft_dir() / self.profile.model
+        return Path(jsbsim.get_default_root_dir()) / "aircraft" / self.profile.model
+
+    def settle_engine_spools(self) -> None:
+        """Set each turbine's N1/N2 to its steady state for the current throttle position."""
+        for i, spool in enumerate(self.engine_spools()):
+            throttle = self.get(f"fcs/throttle-pos-norm[{i}]")
+            for s in ("n1", "n2"):
+                idle, top = spool[f"idle_{s}"], spool[f"max_{s}"]
+                self.set(self.engine_property(i, s), idle + throttle * (top - idle))
+
     # --- snapshots ---------------------------------------------------------
     def snapshot(self) -> dict[str, dict[str, float]]:
         """The state needed to restore this simulation exactly, as plain dicts."""
@@ -437,6 +499,22 @@ class TrimFailedError(AftcError):
         self.residuals = residuals
         self.failed_axes = failed_axes
         super().__init__(f"JSBSim trim failed: {'; '.join(failed_axes) or 'no report'}")
+
+
+def _turbine_spool_limits(path: Path) -> dict[str, float]:
+    root = ET.parse(path).getroot()
+    if root.tag != "turbine_engine":
+        raise AftcError(f"{path.name}: only turbine engines are supported here, not {root.tag}")
+    out = {}
+    for key, default in (("idlen1", 30.0), ("idlen2", 60.0), ("maxn1", 100.0), ("maxn2", 100.0)):
+        node = root.find(key)
+        out[key] = float(node.text) if node is not None and node.text else default
+    return {
+        "idle_n1": out["idlen1"],
+        "idle_n2": out["idlen2"],
+        "max_n1": out["maxn1"],
+        "max_n2": out["maxn2"],
+    }
 
 
 def check_finite(name: str, value: float) -> None:

@@ -191,7 +191,7 @@ def _diagnosis(parsed: list[tuple[str, str, str]]) -> str:
 
 def _trim_point(sim: Simulation, cond: TrimCondition) -> TrimPoint:
     snap = sim.snapshot()
-    positions = {ch.name: sim.get(ch.position) / ch.position_per_unit for ch in sim.profile.inputs}
+    positions = {ch.name: sim.get(ch.position) * ch.position_per_unit for ch in sim.profile.inputs}
     vt_fps = sim.get("velocities/vt-fps")
     airspeed = {
         "vc_kts": sim.get("velocities/vc-kts"),
