@@ -120,7 +120,7 @@ def collect(
         log.raw_state[k] = io.read_raw_state()
         sim.run()
         io.read_applied(u_app)
-        log.store(k, sim.time - sim.dt, x, u_cmd, u_app, io.read_raw_positions(), extra)
+        log.store(k, k * sim.dt, x, u_cmd, u_app, io.read_raw_positions(), extra)
     frame = log.frame()
     meta = _metadata(point, coords, sim.dt, termination, len(frame), K_b, description)
     return Streams(frame=frame, metadata=meta)
