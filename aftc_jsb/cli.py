@@ -37,6 +37,14 @@ def cmd_trim(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_check(args: argparse.Namespace) -> int:
+    """Validate a scenario and print it resolved."""
+    from aftc_jsb.scenario import load_scenario
+
+    print(json.dumps(load_scenario(args.scenario).to_dict(), indent=2))
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(prog="aftc-jsb", description=__doc__)
@@ -48,6 +56,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", default="full", choices=["full", "longitudinal"])
     p.add_argument("--out", help="also write the trim point to this JSON file")
     p.set_defaults(func=cmd_trim)
+
+    p = sub.add_parser("check", help="validate a scenario file and print it resolved")
+    p.add_argument("scenario", help="shipped scenario name (e.g. paper-fig) or TOML path")
+    p.set_defaults(func=cmd_check)
     return parser
 
 

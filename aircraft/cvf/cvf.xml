@@ -177,6 +177,11 @@
   <property value="0"> fcs/throttle/fault/stuck-pct </property>
   <property value="0"> fcs/throttle/fault/ref-pct </property>
 
+  <!-- ===== Matched disturbance B (G(x) + F w) entering after the fault layer (paper eq. 18) ===== -->
+  <property value="0"> fcs/elevator/disturbance-deg </property>
+  <property value="0"> fcs/dlc/disturbance-deg </property>
+  <property value="0"> fcs/throttle/disturbance-pct </property>
+
   <!-- ===== Actuator limits (properties, so faults can reduce them) ===== -->
   <property value="-33"> fcs/elevator/min-deg </property>
   <property value="13">  fcs/elevator/max-deg </property>
@@ -209,7 +214,7 @@
     </function>
    </fcs_function>
    <fcs_function name="fcs/elevator/faulted-cmd-deg">
-    <description> fault layer, paper eq. 17 </description>
+    <description> fault layer, paper eq. 17, plus the matched disturbance of eq. 18 </description>
     <function>
      <sum>
       <property> fcs/elevator/fault/ref-deg </property>
@@ -224,6 +229,7 @@
        <property> fcs/elevator/fault/sigma </property>
        <property> fcs/elevator/fault/stuck-deg </property>
       </product>
+      <property> fcs/elevator/disturbance-deg </property>
      </sum>
     </function>
    </fcs_function>
@@ -250,7 +256,7 @@
     </function>
    </fcs_function>
    <fcs_function name="fcs/dlc/faulted-cmd-deg">
-    <description> fault layer, paper eq. 17 </description>
+    <description> fault layer, paper eq. 17, plus the matched disturbance of eq. 18 </description>
     <function>
      <sum>
       <property> fcs/dlc/fault/ref-deg </property>
@@ -265,6 +271,7 @@
        <property> fcs/dlc/fault/sigma </property>
        <property> fcs/dlc/fault/stuck-deg </property>
       </product>
+      <property> fcs/dlc/disturbance-deg </property>
      </sum>
     </function>
    </fcs_function>
@@ -294,7 +301,7 @@
     </function>
    </fcs_function>
    <fcs_function name="fcs/throttle/faulted-cmd-pct">
-    <description> fault layer, paper eq. 17 </description>
+    <description> fault layer, paper eq. 17, plus the matched disturbance of eq. 18 </description>
     <function>
      <sum>
       <property> fcs/throttle/fault/ref-pct </property>
@@ -309,6 +316,7 @@
        <property> fcs/throttle/fault/sigma </property>
        <property> fcs/throttle/fault/stuck-pct </property>
       </product>
+      <property> fcs/throttle/disturbance-pct </property>
      </sum>
     </function>
    </fcs_function>
