@@ -5,6 +5,14 @@ u_k written for the step, the applied u_k (actuator outputs during the step,
 held over [t_k, t_k+1)), and the raw JSBSim values behind them. Columns:
 ``t``, ``x_<state>``, ``u_<input>`` (applied: what the learner sees),
 ``ucmd_<input>`` (commanded), ``raw_<property>``.
+
+The glide-slope trim is not an equilibrium of the descending 6-DOF: density and
+thrust change along the path (the terms the paper drops from (8)-(10)), so at
+fixed controls the state drifts slowly (about 0.7 deg of alpha in 120 s on cvf).
+``collect(..., reference=True)`` therefore also flies an unexcited twin (same
+trim, same behaviour policy, no excitation) and logs it as ``xref_*``/``uref_*``;
+:meth:`Streams.arrays` returns the excited flight minus its twin, which removes
+that drift to first order, and is what identification and learning use.
 """
 
 from __future__ import annotations
@@ -80,12 +88,20 @@ class Streams:
         """Why collection ended ('completed' or the envelope reason)."""
         return str(self.metadata.get("termination", "completed"))
 
-    def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(t, X, U applied) as float arrays."""
+    @property
+    def has_reference(self) -> bool:
+        """Whether an unexcited twin flight was logged alongside."""
+        return "xref_dv" in self.frame.columns
+
+    def arrays(self, referenced: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, X, U applied); minus the unexcited twin when logged and ``referenced``."""
         names = self.metadata["input_names"]
         t = self.frame["t"].to_numpy(dtype=float)
         X = self.frame[[f"x_{s}" for s in STATE_NAMES]].to_numpy(dtype=float)
         U = self.frame[[f"u_{s}" for s in names]].to_numpy(dtype=float)
+        if referenced and self.has_reference:
+            X = X - self.frame[[f"xref_{s}" for s in STATE_NAMES]].to_numpy(dtype=float)
+            U = U - self.frame[[f"uref_{s}" for s in names]].to_numpy(dtype=float)
         return t, X, U
 
 
@@ -95,8 +111,43 @@ def collect(
     behaviour_gain: np.ndarray | None = None,
     envelope: Envelope | None = None,
     description: dict[str, Any] | None = None,
+    reference: bool = False,
 ) -> Streams:
-    """Fly the 6-DOF from ``point`` with ``u_k = excitation[k] - K_b x_k`` and log every frame."""
+    """Fly the 6-DOF from ``point`` with ``u_k = excitation[k] - K_b x_k`` and log every frame.
+
+    With ``reference`` an unexcited twin flight is logged too (``xref_*``, ``uref_*``).
+    """
+    streams = _fly(point, excitation, behaviour_gain, envelope, description)
+    if not reference:
+        return streams
+    twin = _fly(point, np.zeros_like(excitation), behaviour_gain, envelope, description)
+    count = min(len(streams.frame), len(twin.frame))
+    frame = streams.frame.iloc[:count].copy()
+    names = streams.metadata["input_names"]
+    for s in STATE_NAMES:
+        frame[f"xref_{s}"] = twin.frame[f"x_{s}"].to_numpy()[:count]
+    for s in names:
+        frame[f"uref_{s}"] = twin.frame[f"u_{s}"].to_numpy()[:count]
+    meta = {
+        **streams.metadata,
+        "n_frames": count,
+        "duration_s": count * point.dt,
+        "reference": "unexcited twin flight: same trim and behaviour policy, no excitation",
+        "reference_termination": twin.termination,
+    }
+    if twin.termination != "completed" and streams.termination == "completed":
+        meta["termination"] = f"reference flight: {twin.termination}"
+    return Streams(frame=frame, metadata=meta)
+
+
+def _fly(
+    point: TrimPoint,
+    excitation: np.ndarray,
+    behaviour_gain: np.ndarray | None,
+    envelope: Envelope | None,
+    description: dict[str, Any] | None,
+) -> Streams:
+    """One logged flight."""
     sim = restore(point)
     coords = paper_coordinates(point, sim.profile)
     envelope = envelope or Envelope(alpha_max_deg=sim.profile.alpha_max_deg)

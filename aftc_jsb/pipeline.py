@@ -1,0 +1,238 @@
+"""The stages wired together: trim -> linearise -> excite and log -> identify -> learn K_t.
+
+These are the functions behind ``aftc-jsb identify``, ``aftc-jsb learn`` and
+``aftc-jsb pipeline``; each writes its artefacts atomically into a model bundle
+folder (see :mod:`aftc_jsb.bundle`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+
+from aftc_jsb import bundle as bnd
+from aftc_jsb.atomic import write_json_atomic
+from aftc_jsb.coords import STATE_NAMES
+from aftc_jsb.errors import AftcError
+from aftc_jsb.excitation import ExcitationSpec, MultisineSpec, generate
+from aftc_jsb.figures import figure_identification
+from aftc_jsb.identify import IdentifiedModel, compare_eigenvalues, identify
+from aftc_jsb.learning import LearnResult, build_learning_data, learn, model_based_gain
+from aftc_jsb.linear_plant import discretize, simulate
+from aftc_jsb.linearize import LinearModel, jacobian
+from aftc_jsb.streams import Streams, collect
+from aftc_jsb.streams import load as load_streams
+from aftc_jsb.streams import save as save_streams
+from aftc_jsb.trim import TrimPoint, trim
+
+# Behaviour policy during data collection: a mild LQR on the Jacobian keeps the near-zero
+# height mode and the phugoid bounded; off-policy learning allows any behaviour policy.
+BEHAVIOUR_Q = 0.01
+BEHAVIOUR_R = 10.0
+# Exploration for identification and learning: strong enough at low frequency to excite the
+# phugoid and height modes, inside the envelope (peaks: de 1 deg, dc 2 deg, dp 8 %).
+EXCITATION_AMPLITUDE = {"de": 1.0, "dc": 2.0, "dp": 8.0}
+EXCITATION_BAND_HZ = (0.01, 1.0)
+STEP_S = 12.0
+
+
+@dataclass(frozen=True)
+class IdentifyResult:
+    """What ``trim_and_identify`` wrote and found."""
+
+    directory: Path
+    trim_point: TrimPoint
+    jacobian: LinearModel
+    identified: LinearModel
+    fit: IdentifiedModel
+    eigen_comparison: dict[str, Any]
+    streams: Streams
+
+
+def behaviour_gain(model: LinearModel) -> np.ndarray:
+    """The data-collection feedback: a mild LQR (Q = 0.01 I, R = 10 I) on the Jacobian."""
+    A, Bm = model.a, model.b
+    n, m = Bm.shape
+    P = sla.solve_continuous_are(A, Bm, BEHAVIOUR_Q * np.eye(n), BEHAVIOUR_R * np.eye(m))
+    return np.linalg.solve(BEHAVIOUR_R * np.eye(m), Bm.T @ P)
+
+
+def trim_and_identify(
+    aircraft: str = "cvf",
+    speed_kt: float | None = None,
+    gamma_deg: float | None = None,
+    altitude_ft: float | None = None,
+    duration_s: float = 180.0,
+    out: str | Path = "data/cvf",
+    seed: int = 0,
+) -> IdentifyResult:
+    """Trim, linearise, excite and log, identify; write everything into ``out``."""
+    out = Path(out)
+    point = trim(aircraft, speed_kt, gamma_deg, altitude_ft)
+    jac = jacobian(point)
+    spec = approach_excitation(jac.input_names, duration_s, seed, point.dt)
+    streams = collect(
+        point,
+        generate(spec),
+        behaviour_gain(jac),
+        reference=True,
+        description={**spec.to_dict(), "behaviour": "LQR Q=0.01 I, R=10 I on the Jacobian"},
+    )
+    point.save_json(out / bnd.TRIM_FILE)
+    save_streams(streams, out / bnd.STREAMS_DIR)  # kept even when collection stopped early
+    if streams.termination != "completed":
+        raise AftcError(f"data collection stopped: {streams.termination} (streams kept in {out})")
+    _, X, U = streams.arrays()
+    fit = identify(
+        X, U, point.dt, state_names=STATE_NAMES, input_names=jac.input_names, units=jac.units
+    )
+    ident = identified_model(fit, point, streams)
+    jac.save_json(out / bnd.JACOBIAN_FILE)
+    ident.save_json(out / bnd.IDENTIFIED_FILE)
+    comparison = compare_eigenvalues(jac.a, ident.a)
+    write_json_atomic(
+        out / "identification.json", _identification_report(jac, ident, fit, comparison)
+    )
+    _identification_figure(point, jac, ident, out / "identification.png")
+    return IdentifyResult(out, point, jac, ident, fit, comparison, streams)
+
+
+def approach_excitation(
+    inputs: list[str] | tuple[str, ...], duration_s: float, seed: int, dt: float
+) -> ExcitationSpec:
+    """Schroeder multisine per input over 0.01-1 Hz with the amplitudes above."""
+    amp = tuple(EXCITATION_AMPLITUDE[name] for name in inputs)
+    signal = MultisineSpec(amplitude=amp, band_hz=EXCITATION_BAND_HZ, seed=seed)
+    return ExcitationSpec(signal, duration_s=duration_s, dt=dt, input_names=tuple(inputs))
+
+
+def identified_model(fit: IdentifiedModel, point: TrimPoint, streams: Streams) -> LinearModel:
+    """The identified fit as a LinearModel (same file format as the Jacobian)."""
+    d = fit.to_dict()
+    return LinearModel(
+        A=np.asarray(fit.A).tolist(),
+        B=np.asarray(fit.B).tolist(),
+        state_names=list(fit.state_names),
+        input_names=list(fit.input_names),
+        units=dict(fit.units),
+        method=f"identified ({fit.method} least squares, affine term)",
+        trim_point=point.to_dict(),
+        details={
+            "fit": {
+                k: d[k]
+                for k in (
+                    "residual_rms",
+                    "normalized_residual",
+                    "r2",
+                    "rank",
+                    "n_params",
+                    "condition_number",
+                    "n_samples",
+                    "c",
+                )
+                if k in d
+            },
+            "streams_frames": len(streams.frame),
+            "inputs_are": "applied positions (actuator outputs)",
+        },
+    )
+
+
+def _identification_report(jac, ident, fit, comparison) -> dict[str, Any]:  # noqa: ANN001
+    from aftc_jsb.identify import classify_longitudinal_modes
+
+    def jsonable(v: Any) -> Any:
+        if isinstance(v, complex | np.complexfloating):
+            return [float(v.real), float(v.imag)]
+        if isinstance(v, np.ndarray):
+            return jsonable(v.tolist())
+        if isinstance(v, dict):
+            return {str(k): jsonable(x) for k, x in v.items()}
+        if isinstance(v, list | tuple):
+            return [jsonable(x) for x in v]
+        if isinstance(v, np.floating | np.integer):
+            return v.item()
+        return v
+
+    return jsonable(
+        {
+            "jacobian_modes": classify_longitudinal_modes(jac.a),
+            "identified_modes": classify_longitudinal_modes(ident.a),
+            "eigenvalue_comparison": comparison,
+            "fit_residuals": {"normalized": fit.normalized_residual, "r2": fit.r2},
+            "condition_number": fit.condition_number,
+        }
+    )
+
+
+def _identification_figure(
+    point: TrimPoint, jac: LinearModel, ident: LinearModel, path: Path
+) -> Path:
+    """A 1 deg stabilator step: 6-DOF against both models, fed the same applied input."""
+    n_frames = int(STEP_S / point.dt)
+    m = len(jac.input_names)
+    step = np.zeros((n_frames, m))
+    step[:, 0] = 1.0
+    streams = collect(point, step)
+    _, X6, U6 = streams.arrays()
+    t = np.arange(len(X6)) * point.dt
+    x0 = np.zeros(len(STATE_NAMES))
+    responses = {"6-DOF": X6}
+    for name, model in (("Jacobian", jac), ("identified", ident)):
+        responses[name] = simulate(discretize(model.a, model.b, point.dt), x0, U6)[:-1]
+    eig = {"jacobian": jac.eigenvalues(), "identified": ident.eigenvalues()}
+    title = f"{point.aircraft} at {point.condition.speed_kt:g} kt CAS, gamma {point.gamma_deg:.1f}"
+    return figure_identification(eig, responses, t, "1 deg stabilator (d_e)", title, path)
+
+
+def learn_gain(
+    streams_dir: str | Path,
+    Q: np.ndarray,
+    R: np.ndarray,
+    method: str = "vi",
+    K0: np.ndarray | None = None,
+) -> LearnResult:
+    """Learn K_t for (Q, R) from logged streams (off-policy: no A, no B)."""
+    streams = load_streams(streams_dir)
+    meta = streams.metadata
+    t, X, U = streams.arrays()
+    data = build_learning_data(
+        t,
+        X,
+        U,
+        state_names=meta["state_names"],
+        input_names=meta["input_names"],
+        units=meta["units"],
+        provenance={
+            "streams": str(Path(streams_dir)),
+            "trim_point": meta["trim_point"],
+            "aircraft": meta["aircraft"],
+            "learner_input": meta["learner_input"],
+        },
+    )
+    return learn(data, Q, R, method=method, K0=K0)
+
+
+def model_gain_for(streams_dir: str | Path, Q: np.ndarray, R: np.ndarray) -> np.ndarray | None:
+    """The model-based K (Riccati on the bundle's Jacobian), when the bundle has one."""
+    jac_path = Path(streams_dir).parent / bnd.JACOBIAN_FILE
+    if not jac_path.is_file():
+        return None
+    jac = LinearModel.load_json(jac_path)
+    return model_based_gain(jac.a, jac.b, Q, R)[0]
+
+
+def learn_bundle_gains(
+    directory: str | Path, Q: np.ndarray, Rs: list[np.ndarray], method: str = "vi"
+) -> list[Path]:
+    """Learn and save K_t for each R (same Q) into the bundle's ``gains/``."""
+    bundle = bnd.ModelBundle.open(directory)
+    paths = []
+    for R in Rs:
+        result = learn_gain(bundle.directory / bnd.STREAMS_DIR, Q, R, method=method)
+        paths.append(result.save_json(bundle.gain_path(Q, R)))
+    return paths
