@@ -45,6 +45,152 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
+def _matrix_arg(text: str | None, size: int, default: float, name: str):  # noqa: ANN202
+    """'10' -> 10 I; '1,2,3' -> diag; None -> default I."""
+    import numpy as np
+
+    if text is None:
+        return default * np.eye(size)
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        raise AftcError(f"--{name} must be a number or comma-separated diagonal, got {text!r}")
+    if len(values) == 1:
+        return values[0] * np.eye(size)
+    if len(values) != size:
+        raise AftcError(f"--{name} needs 1 or {size} values, got {len(values)}")
+    return np.diag(values)
+
+
+def cmd_identify(args: argparse.Namespace) -> int:
+    """Trim -> linearise -> excite and log -> identify, into --out."""
+    from aftc_jsb.pipeline import trim_and_identify
+
+    res = trim_and_identify(
+        args.aircraft,
+        args.speed_kt,
+        args.gamma_deg,
+        args.altitude_ft,
+        duration_s=args.duration,
+        out=args.out,
+        seed=args.seed,
+    )
+    _print_identification(res)
+    return 0
+
+
+def _print_identification(res) -> None:  # noqa: ANN001
+    p = res.trim_point
+    print(
+        f"trim: {p.aircraft} {p.condition.speed_kt:g} kt CAS, gamma {p.gamma_deg:.2f} deg, "
+        f"alpha {p.alpha_deg:.2f} deg"
+    )
+    print(f"streams: {len(res.streams.frame)} frames ({res.streams.termination})")
+    print("eigenvalues (Jacobian -> identified, relative error):")
+    for pair in res.eigen_comparison["pairs"]:
+        print(f"  {pair['ref']:.4f} -> {pair['id']:.4f}   {pair['rel_error']:.2%}")
+    print(f"wrote {res.directory}")
+
+
+def cmd_learn(args: argparse.Namespace) -> int:
+    """Learn K_t from logged streams; print it beside the model-based K."""
+    import numpy as np
+
+    from aftc_jsb.learning import relative_gain_error
+    from aftc_jsb.pipeline import learn_gain, model_gain_for
+    from aftc_jsb.streams import load
+
+    meta = load(args.streams).metadata
+    n, m = len(meta["state_names"]), len(meta["input_names"])
+    Q = _matrix_arg(args.q, n, 10.0, "q")
+    R = _matrix_arg(args.r, m, 1.0, "r")
+    result = learn_gain(args.streams, Q, R, method=args.method)
+    if args.out:
+        result.save_json(args.out)
+    np.set_printoptions(precision=4, suppress=True, linewidth=120)
+    print(
+        f"learned K_t ({result.method}, {result.iterations} iterations, "
+        f"condition {result.condition_number:.3g}, rank {result.rank}/{result.rank_needed}):"
+    )
+    print(result.K)
+    K_model = model_gain_for(args.streams, Q, R)
+    if K_model is not None:
+        print("model-based K (Riccati on the Jacobian):")
+        print(K_model)
+        print(f"relative difference: {relative_gain_error(result.K, K_model):.2%}")
+    if args.out:
+        print(f"wrote {args.out}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    """Run a scenario on the 6-DOF, the linear reference or both; write the outputs."""
+    from aftc_jsb.runner import run_and_save
+    from aftc_jsb.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    bundle = None
+    if args.models:
+        from aftc_jsb.bundle import ModelBundle
+
+        bundle = ModelBundle.open(args.models)
+    result, paths = run_and_save(scenario, args.out, plant=args.plant, bundle=bundle)
+    _print_run(result, paths)
+    return 0
+
+
+def _print_run(result, paths) -> None:  # noqa: ANN001
+    import json as _json
+
+    summary = _json.loads(paths["summary"].read_text())
+    for plant, s in summary["plants"].items():
+        fin = ", ".join(
+            f"{k} {v['final']:.3g}" if v["final"] is not None else f"{k} -"
+            for k, v in s["states"].items()
+        )
+        print(f"{plant:7s} {s['termination']}; converged: {s['converged']}; final: {fin}")
+        k4, k5 = s["k4_hat"], s["k5_hat"]
+        if k4["max"] is not None:
+            print(f"        k4_hat max {k4['max']:.4g}, k5_hat max {k5['max']:.4g}")
+    print(f"wrote {paths['summary'].parent}")
+
+
+def cmd_pipeline(args: argparse.Namespace) -> int:
+    """The main job: trim, identify, learn K_t for the scenario's R values, run, figures."""
+    from pathlib import Path
+
+    import numpy as np
+
+    from aftc_jsb.bundle import ModelBundle
+    from aftc_jsb.pipeline import learn_bundle_gains, trim_and_identify
+    from aftc_jsb.runner import run_and_save
+    from aftc_jsb.scenario import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    out = Path(args.out)
+    bundle_dir = Path(args.bundle) if args.bundle else out / "bundle"
+    res = trim_and_identify(
+        scenario.aircraft,
+        scenario.speed_kt,
+        scenario.gamma_deg,
+        scenario.altitude_ft,
+        duration_s=args.duration,
+        out=bundle_dir,
+        seed=scenario.seed,
+    )
+    _print_identification(res)
+    Rs = [np.array(scenario.law.R)] + [np.array(R) for _, R in scenario.law.R_switches]
+    for path in learn_bundle_gains(bundle_dir, np.array(scenario.law.Q), Rs):
+        print(f"learned {path}")
+    if args.no_run:
+        return 0
+    result, paths = run_and_save(
+        scenario, out / scenario.name, plant=args.plant, bundle=ModelBundle.open(bundle_dir)
+    )
+    _print_run(result, paths)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(prog="aftc-jsb", description=__doc__)
@@ -56,6 +202,37 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mode", default="full", choices=["full", "longitudinal"])
     p.add_argument("--out", help="also write the trim point to this JSON file")
     p.set_defaults(func=cmd_trim)
+
+    p = sub.add_parser("identify", help="trim, linearise, excite and log, identify A and B")
+    _add_condition(p)
+    p.add_argument("--duration", type=float, default=120.0, help="log length, s (default 120)")
+    p.add_argument("--seed", type=int, default=0, help="excitation seed")
+    p.add_argument("--out", required=True, help="output folder (a model bundle)")
+    p.set_defaults(func=cmd_identify)
+
+    p = sub.add_parser("learn", help="learn K_t from logged streams (off-policy VI or PI)")
+    p.add_argument("--streams", required=True, help="streams folder (streams.parquet + .json)")
+    p.add_argument("--method", default="vi", choices=["vi", "pi"])
+    p.add_argument("--q", help="Q: a number (times I) or a comma-separated diagonal (default 10)")
+    p.add_argument("--r", help="R: a number (times I) or a comma-separated diagonal (default 1)")
+    p.add_argument("--out", help="write the learned gain (JSON) here")
+    p.set_defaults(func=cmd_learn)
+
+    p = sub.add_parser("run", help="run a scenario headless; write log, summary, figures")
+    p.add_argument("scenario", help="shipped scenario name or TOML path")
+    p.add_argument("--plant", default="both", choices=["6dof", "linear", "both"])
+    p.add_argument("--models", help="model bundle folder (default: the scenario's)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("pipeline", help="the whole job: trim, identify, learn, run, figures")
+    p.add_argument("--scenario", default="paper-fig", help="scenario to run (default paper-fig)")
+    p.add_argument("--duration", type=float, default=120.0, help="identification log, s")
+    p.add_argument("--plant", default="both", choices=["6dof", "linear", "both"])
+    p.add_argument("--out", default="out", help="output folder (default ./out)")
+    p.add_argument("--bundle", help="where the model bundle goes (default OUT/bundle)")
+    p.add_argument("--no-run", action="store_true", help="build the bundle only")
+    p.set_defaults(func=cmd_pipeline)
 
     p = sub.add_parser("check", help="validate a scenario file and print it resolved")
     p.add_argument("scenario", help="shipped scenario name (e.g. paper-fig) or TOML path")

@@ -17,7 +17,7 @@ import numpy as np
 
 from aftc_jsb.errors import AftcError
 from aftc_jsb.sim import STATE_TO_IC, AircraftProfile, Simulation, load_profile
-from aftc_jsb.trim import TrimPoint
+from aftc_jsb.trim import TrimPoint, TrimSchedule
 
 FT_TO_M = 0.3048
 RAD_TO_DEG = 180.0 / math.pi
@@ -170,9 +170,13 @@ class PlantIO:
     Preallocated buffers; no allocation on the per-frame path.
     """
 
-    def __init__(self, sim: Simulation, coords: PaperCoordinates) -> None:
+    def __init__(
+        self, sim: Simulation, coords: PaperCoordinates, schedule: TrimSchedule | None = None
+    ) -> None:
         self.sim = sim
         self.coords = coords
+        self._schedule = _ScheduleTable(schedule, coords) if schedule else None
+        self._input_offset = self._schedule.input_offset if self._schedule else np.zeros(coords.m)
         self._state_get = [sim.prop(p).get for p in STATE_PROPERTIES]
         self._pos_get = [sim.prop(p).get for p in coords.position_properties]
         self._cmd_set = [
@@ -189,8 +193,13 @@ class PlantIO:
         return raw
 
     def read_state(self, out: np.ndarray) -> np.ndarray:
-        """x into ``out``."""
-        return self.coords.state_from_raw(self.read_raw_state(), out)
+        """x into ``out`` (from the local trim when a trim schedule is set)."""
+        raw = self.read_raw_state()
+        self.coords.state_from_raw(raw, out)
+        if self._schedule is not None:
+            self._schedule.locate(raw[5])
+            out -= self._schedule.state_offset
+        return out
 
     def read_raw_positions(self) -> np.ndarray:
         """The JSBSim position values behind the applied u; a buffer reused each call."""
@@ -200,16 +209,42 @@ class PlantIO:
         return raw
 
     def read_applied(self, out: np.ndarray) -> np.ndarray:
-        """Achieved u (actuator outputs) into ``out``."""
-        return self.coords.applied_from_positions(self.read_raw_positions(), out)
+        """Achieved u (actuator outputs) into ``out`` (from the local trim when scheduled)."""
+        self.coords.applied_from_positions(self.read_raw_positions(), out)
+        if self._schedule is not None:
+            out -= self._schedule.input_offset
+        return out
 
     def write_command(self, u: np.ndarray) -> None:
-        """Command deviation ``u`` (finite values only; checked by the caller's stop logic)."""
-        c = self.coords
+        """Command deviation ``u`` (from the local trim when a trim schedule is set)."""
+        c, extra = self.coords, self._input_offset
         for j, setters in enumerate(self._cmd_set):
-            scale = c.command_per_unit[j]
+            value = (u[j] + extra[j]) * c.command_per_unit[j]
             for setter, base in zip(setters, c.command_base[j], strict=True):
-                setter(base + u[j] * scale)
+                setter(base + value)
+
+
+class _ScheduleTable:
+    """Piecewise-linear lookup of a TrimSchedule by along-track distance, no allocation."""
+
+    def __init__(self, schedule: TrimSchedule, coords: PaperCoordinates) -> None:
+        self.s = np.array(schedule.distance_m)
+        self.ds = self.s[1] - self.s[0]
+        zeros = np.zeros(len(self.s))
+        self.states = np.stack([schedule.dv, schedule.dalpha, zeros, schedule.dtheta, zeros], 1)
+        self.inputs = np.stack([schedule.inputs[n] for n in coords.input_names], 1)
+        self.state_offset = np.zeros(self.states.shape[1])
+        self.input_offset = np.zeros(self.inputs.shape[1])
+
+    def locate(self, s: float) -> None:
+        """Set the offsets for along-track distance ``s`` (held at the ends)."""
+        f = min(max(s / self.ds, 0.0), len(self.s) - 1.000001)
+        i = int(f)
+        w = f - i
+        np.multiply(self.states[i], 1.0 - w, out=self.state_offset)
+        self.state_offset += w * self.states[i + 1]
+        np.multiply(self.inputs[i], 1.0 - w, out=self.input_offset)
+        self.input_offset += w * self.inputs[i + 1]
 
 
 def _checked_vector(v: np.ndarray, size: int, name: str) -> np.ndarray:

@@ -234,5 +234,7 @@ def learn_bundle_gains(
     paths = []
     for R in Rs:
         result = learn_gain(bundle.directory / bnd.STREAMS_DIR, Q, R, method=method)
-        paths.append(result.save_json(bundle.gain_path(Q, R)))
+        path = bundle.gain_path(Q, R)
+        result.save_json(path)
+        paths.append(path)
     return paths

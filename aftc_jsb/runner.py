@@ -11,20 +11,24 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from aftc_jsb.atomic import write_atomic, write_json_atomic
 from aftc_jsb.bundle import ModelBundle
 from aftc_jsb.coords import STATE_NAMES, PlantIO, paper_coordinates, set_initial_deviation
 from aftc_jsb.errors import AftcError
 from aftc_jsb.faults import FcsFaultLayer
+from aftc_jsb.figures import figure_estimates, figure_inputs, figure_states
 from aftc_jsb.law import AdaptiveLaw, ControlLaw, LqrLaw, NoControl
 from aftc_jsb.linear_plant import discretize
+from aftc_jsb.metrics import run_summary
 from aftc_jsb.scenario import Scenario
-from aftc_jsb.streams import Envelope
-from aftc_jsb.trim import TrimPoint, restore
+from aftc_jsb.streams import Envelope, package_versions
+from aftc_jsb.trim import TrimPoint, restore, trim_schedule
 
 PLANTS = ("6dof", "linear")
 LINEAR_LIMIT = 1e6  # |x| beyond this on the linear plant counts as divergence
@@ -137,7 +141,11 @@ class _SixDof:
     def __init__(self, point: TrimPoint, scenario: Scenario, envelope: Envelope) -> None:
         self.sim = restore(point)
         self.coords = paper_coordinates(point, self.sim.profile)
-        self.io = PlantIO(self.sim, self.coords)
+        self.schedule = None
+        if scenario.retrim:  # measure x and u from the local trim along the glide path
+            distance = 1.2 * point.airspeed["vt_mps"] * scenario.duration_s
+            self.schedule = trim_schedule(point, distance)
+        self.io = PlantIO(self.sim, self.coords, self.schedule)
         self.envelope = envelope
         for name, value in scenario.wind.jsbsim_settings().items():
             self.sim.set(name, value)
@@ -180,7 +188,7 @@ def run(
     scenario: Scenario,
     plant: str = "both",
     bundle: ModelBundle | None = None,
-    linear_model: str = "identified",
+    linear_model: str | None = None,
     envelope: Envelope | None = None,
 ) -> RunResult:
     """Run ``scenario`` on the 6-DOF, the linear reference, or both side by side."""
@@ -193,7 +201,7 @@ def run(
         raise AftcError(
             f"scenario is for {scenario.aircraft}, bundle {bundle.directory} for {point.aircraft}"
         )
-    model = bundle.linear_model(linear_model)
+    model = bundle.linear_model(linear_model or scenario.linear_model)
     if list(model.input_names) != list(scenario.input_names):
         raise AftcError(f"linear model inputs {model.input_names} != {scenario.input_names}")
     gains = resolve_gains(scenario, bundle) if scenario.law.kind != "none" else None
@@ -352,3 +360,68 @@ class _Loop:
         x[:] = self.x_next
         rec["k4_hat"][k], rec["k5_hat"][k] = law.k4_hat, law.k5_hat
         rec["norm_RKx"][k] = getattr(law, "norm_RKx", math.nan)
+
+
+def fault_onset(scenario: Scenario) -> float | None:
+    """The first fault onset (the 'before/after the fault' split of the summary)."""
+    onsets = scenario.faults.onsets()
+    return onsets[0] if onsets else None
+
+
+def save_run(result: RunResult, out: str | Path) -> dict[str, Path]:
+    """Write log.parquet, summary.json and the figures into ``out`` (atomically)."""
+    out = Path(out)
+    sc = result.scenario
+    dt = float(result.info["dt"])
+    summary = {
+        "scenario": sc.to_dict(),
+        "info": result.info,
+        "plants": run_summary(
+            result.log, result.plants, sc.input_names, fault_onset(sc), result.terminations, dt
+        ),
+        "versions": package_versions(),
+    }
+    paths = {
+        "log": write_atomic(
+            out / "log.parquet", lambda tmp: result.log.to_parquet(tmp, index=False)
+        )
+    }
+    paths["summary"] = write_json_atomic(out / "summary.json", _json_safe(summary))
+    events = sorted({*sc.faults.onsets(), *(t for t, _ in sc.law.R_switches)})
+    units = {n: u for n, u in zip(sc.input_names, _input_units(sc), strict=True)}
+    title = sc.name
+    paths["fig1"] = figure_estimates(
+        result.log, result.plants, events, title, out / "fig1_estimates.png"
+    )
+    paths["fig2"] = figure_states(result.log, result.plants, events, title, out / "fig2_states.png")
+    paths["fig3"] = figure_inputs(
+        result.log, result.plants, sc.input_names, units, events, title, out / "fig3_inputs.png"
+    )
+    return paths
+
+
+def _input_units(sc: Scenario) -> list[str]:
+    from aftc_jsb.sim import load_profile
+
+    return [ch.unit for ch in load_profile(sc.aircraft).inputs]
+
+
+def _json_safe(obj: Any) -> Any:
+    """NaN and infinity become null (JSON has neither)."""
+    if isinstance(obj, dict):
+        return {str(k): _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, float | np.floating):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer | np.bool_):
+        return obj.item()
+    return obj
+
+
+def run_and_save(
+    scenario: Scenario, out: str | Path, plant: str = "both", bundle: ModelBundle | None = None
+) -> tuple[RunResult, dict[str, Path]]:
+    """Run and write the outputs; a run that stops early still writes everything."""
+    result = run(scenario, plant=plant, bundle=bundle)
+    return result, save_run(result, out)

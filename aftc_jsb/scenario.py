@@ -75,6 +75,8 @@ class Scenario:
     duration_s: float
     seed: int
     source: str = ""
+    retrim: bool = False
+    linear_model: str = "identified"
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -100,6 +102,8 @@ class Scenario:
                 "gamma_deg": self.gamma_deg,
                 "altitude_ft": self.altitude_ft,
                 "models": self.models,
+                "retrim": self.retrim,
+                "linear_model": self.linear_model,
             },
             "initial": {"x0": list(self.x0), "units": "m/s, deg, deg/s, deg, m"},
             "law": {
@@ -293,6 +297,8 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
     gamma = ac.number("gamma_deg", profile.approach.get("gamma_deg", -3.5), lo=-15, hi=15)
     alt = ac.number("altitude_ft", profile.approach.get("altitude_ft", 1000.0), lo=50, hi=4e4)
     models = ac.string("models", f"data/{aircraft}")
+    retrim = ac.boolean("retrim", False)
+    linear_model = ac.string("linear_model", "identified", choices=("identified", "jacobian"))
     ac.done()
     initial = top.table("initial")
     x0 = initial.vector("x0", len(STATE_NAMES), [0.0] * len(STATE_NAMES))
@@ -318,6 +324,8 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
         duration_s=duration,
         seed=seed,
         source=source,
+        retrim=retrim,
+        linear_model=linear_model,
     )
 
 

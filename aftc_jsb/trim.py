@@ -245,3 +245,53 @@ def restore(point: TrimPoint, dt: float | None = None) -> Simulation:
     sim = Simulation(point.aircraft, dt=point.dt)
     sim.restore(point.snapshot())
     return sim
+
+
+@dataclass(frozen=True)
+class TrimSchedule:
+    """Trim along the glide path: offsets of the local trim from the first one, paper units.
+
+    The glide-slope trim is not an equilibrium of the descending 6-DOF (density
+    and thrust change with altitude, the terms the paper drops from (8)-(10)).
+    Re-trimming at points along the path and measuring x and u from the local
+    trim removes that slow drift to first order. Rows are uniformly spaced in
+    along-track distance; columns: dv (m/s), dalpha, dtheta (deg), then each input.
+    """
+
+    distance_m: tuple[float, ...]
+    dv: tuple[float, ...]
+    dalpha: tuple[float, ...]
+    dtheta: tuple[float, ...]
+    inputs: dict[str, tuple[float, ...]]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return asdict(self)
+
+
+def trim_schedule(point: TrimPoint, distance_m: float, n_points: int = 9) -> TrimSchedule:
+    """Re-trim at ``n_points`` positions over ``distance_m`` of the glide path below ``point``."""
+    if not (distance_m > 0 and n_points >= 2):
+        raise AftcError("trim schedule needs a positive distance and at least 2 points")
+    cond = point.condition
+    h0 = point.state["position/h-sl-ft"]
+    tan_g = math.tan(math.radians(point.gamma_deg))
+    dist = [distance_m * i / (n_points - 1) for i in range(n_points)]
+    rows = []
+    for s in dist:
+        alt = h0 + s * tan_g / FT_TO_M
+        local = (
+            trim(point.aircraft, cond.speed_kt, cond.gamma_deg, alt, dt=point.dt, mode=cond.mode)
+            if s > 0
+            else point
+        )
+        rows.append(local)
+    return TrimSchedule(
+        distance_m=tuple(dist),
+        dv=tuple(p.airspeed["vt_mps"] - point.airspeed["vt_mps"] for p in rows),
+        dalpha=tuple(p.alpha_deg - point.alpha_deg for p in rows),
+        dtheta=tuple(p.theta_deg - point.theta_deg for p in rows),
+        inputs={
+            k: tuple(p.positions[k] - point.positions[k] for p in rows) for k in point.positions
+        },
+    )
