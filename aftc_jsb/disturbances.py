@@ -177,6 +177,14 @@ class MatchedDisturbance:
                 out[j] += sum(a * b for a, b in zip(row, wv, strict=True))
         return out
 
+    def evaluate_G(self, t: float, x: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """``G(x)`` alone into ``out`` (F w(t) depends on t only: callers tabulate it)."""
+        if self.G:
+            args = (x[0], x[1], x[2], x[3], x[4], t)
+            for j, g in enumerate(self.G):
+                out[j] = g(*args)
+        return out
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
         return {

@@ -238,6 +238,11 @@ class FcsFaultLayer:
             )
         self._malfunctions = _MalfunctionSwitcher(sim, faults)
 
+    def switch_malfunctions(self, t: float) -> None:
+        """JSBSim malfunctions and reduced limits on or off as at ``t``."""
+        if not self.on_command_path:
+            self._malfunctions.update(t)
+
     def write(self, t: float, rho: np.ndarray, sigma: np.ndarray, u_d: np.ndarray) -> None:
         """Put this frame's rho, sigma, u_d into the FCS (no-op on the command path)."""
         if self.on_command_path:

@@ -17,13 +17,20 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from aftc_jsb import kernel
 from aftc_jsb.atomic import write_atomic, write_json_atomic
 from aftc_jsb.bundle import ModelBundle
-from aftc_jsb.coords import STATE_NAMES, PlantIO, paper_coordinates, set_initial_deviation
+from aftc_jsb.coords import (
+    STATE_NAMES,
+    STATE_PROPERTIES,
+    paper_coordinates,
+    set_initial_deviation,
+)
+from aftc_jsb.disturbances import MatchedDisturbance
 from aftc_jsb.errors import AftcError
 from aftc_jsb.faults import FcsFaultLayer
 from aftc_jsb.figures import figure_estimates, figure_inputs, figure_states
-from aftc_jsb.law import AdaptiveLaw, ControlLaw, LqrLaw, NoControl
+from aftc_jsb.law import DEFAULT_BOUND, AdaptiveLaw, ControlLaw, LqrLaw, NoControl
 from aftc_jsb.linear_plant import discretize
 from aftc_jsb.metrics import run_summary
 from aftc_jsb.scenario import Scenario
@@ -32,6 +39,7 @@ from aftc_jsb.trim import TrimPoint, restore, trim_schedule
 
 PLANTS = ("6dof", "linear")
 LINEAR_LIMIT = 1e6  # |x| beyond this on the linear plant counts as divergence
+GEAR_CHECK_AGL_FT = 30.0  # weight-on-wheels is read only below this height
 
 
 @dataclass
@@ -82,46 +90,50 @@ def make_law(scenario: Scenario, gains: LawInputs, m: int) -> ControlLaw:
 
 
 class RunLog:
-    """Preallocated per-frame arrays for both plants; a DataFrame only after the loop."""
+    """Preallocated per-frame arrays for both plants (kernel layout); a DataFrame only after
+    the loop."""
 
     def __init__(self, frames: int, n: int, m: int, input_names: tuple[str, ...]) -> None:
-        self.input_names = input_names
+        self.input_names, self.m, self.frames = input_names, m, frames
         self.t = np.arange(frames) * 0.0
-        self.frames = frames
         self.data = {
-            plant: {
-                "x": np.full((frames, n), np.nan),
-                "u_cmd": np.full((frames, m), np.nan),
-                "u_app": np.full((frames, m), np.nan),
-                "disturbance": np.full((frames, m), np.nan),
-                "k4_hat": np.full(frames, np.nan),
-                "k5_hat": np.full(frames, np.nan),
-                "norm_RKx": np.full(frames, np.nan),
-                "saturated": np.zeros((frames, m), dtype=bool),
-            }
-            for plant in PLANTS
+            "6dof": np.full((frames, kernel.log_columns(m, True)), np.nan),
+            "linear": np.full((frames, kernel.log_columns(m, False)), np.nan),
         }
-        self.positions = np.full((frames, m), np.nan)
         self.faults = {k: np.full((frames, m), np.nan) for k in ("rho", "sigma", "u_d")}
+        self.linear_saturation = np.zeros((frames, m), dtype=bool)
 
     def frame(self, count: int) -> pd.DataFrame:
         """The first ``count`` frames as a DataFrame with columns ``<plant>.<signal>``."""
+        n, m = len(STATE_NAMES), self.m
         cols: dict[str, Any] = {"t": self.t[:count]}
-        for plant, d in self.data.items():
+        for plant, L in self.data.items():
+            L = L[:count]
             for i, s in enumerate(STATE_NAMES):
-                cols[f"{plant}.x_{s}"] = d["x"][:count, i]
+                cols[f"{plant}.x_{s}"] = L[:, i]
             for j, s in enumerate(self.input_names):
-                cols[f"{plant}.ucmd_{s}"] = d["u_cmd"][:count, j]
-                cols[f"{plant}.u_{s}"] = d["u_app"][:count, j]
-                cols[f"{plant}.dist_{s}"] = d["disturbance"][:count, j]
-                cols[f"{plant}.sat_{s}"] = d["saturated"][:count, j]
-            for k in ("k4_hat", "k5_hat", "norm_RKx"):
-                cols[f"{plant}.{k}"] = d[k][:count]
+                cols[f"{plant}.ucmd_{s}"] = L[:, n + j]
+                cols[f"{plant}.u_{s}"] = L[:, n + m + j]
+                cols[f"{plant}.dist_{s}"] = L[:, n + 2 * m + j]
+            for i, k in enumerate(("k4_hat", "k5_hat", "norm_RKx")):
+                cols[f"{plant}.{k}"] = L[:, n + 3 * m + i]
+            if plant == "6dof":
+                for j, s in enumerate(self.input_names):
+                    cols[f"6dof.pos_{s}"] = L[:, n + 3 * m + 3 + j]
+            sat = self.saturation(plant, count)
+            for j, s in enumerate(self.input_names):
+                cols[f"{plant}.sat_{s}"] = sat[:, j]
         for j, s in enumerate(self.input_names):
-            cols[f"6dof.pos_{s}"] = self.positions[:count, j]
             for k, arr in self.faults.items():
                 cols[f"fault.{k}_{s}"] = arr[:count, j]
         return pd.DataFrame(cols)
+
+    def saturation(self, plant: str, count: int) -> np.ndarray:
+        """Saturation flags: JSBSim's actuator flags; for the linear plant the 6-DOF limits."""
+        n, m = len(STATE_NAMES), self.m
+        if plant == "6dof":
+            return self.data["6dof"][:count, n + 3 * m + 3 + m :] > 0.5
+        return self.linear_saturation[:count]
 
 
 @dataclass
@@ -136,22 +148,20 @@ class RunResult:
 
 
 class _SixDof:
-    """The JSBSim plant in the loop."""
+    """The JSBSim plant in the loop: cached getters and setters, packed constants."""
 
     def __init__(self, point: TrimPoint, scenario: Scenario, envelope: Envelope) -> None:
         self.sim = restore(point)
-        self.coords = paper_coordinates(point, self.sim.profile)
+        self.coords = c = paper_coordinates(point, self.sim.profile)
         self.schedule = None
         if scenario.retrim:  # measure x and u from the local trim along the glide path
             distance = 1.2 * point.airspeed["vt_mps"] * scenario.duration_s
             self.schedule = trim_schedule(point, distance)
-        self.io = PlantIO(self.sim, self.coords, self.schedule)
         self.envelope = envelope
         for name, value in scenario.wind.jsbsim_settings().items():
             self.sim.set(name, value)
-        set_initial_deviation(self.sim, self.coords, point, np.array(scenario.x0))
-        self.layer = FcsFaultLayer(self.sim, scenario.faults, self.coords.position_trim)
-        self.ref = scenario.faults.reference_deviation(self.coords.position_trim)
+        set_initial_deviation(self.sim, c, point, np.array(scenario.x0))
+        self.layer = FcsFaultLayer(self.sim, scenario.faults, c.position_trim)
         profile = self.sim.profile
         self.dist_set = []
         if profile.fault_layer:
@@ -160,15 +170,49 @@ class _SixDof:
                 prefix = ch.fault_prefix.rsplit("/", 1)[0]
                 setter = self.sim.prop(f"{prefix}/disturbance-{unit}", writable=True).set
                 self.dist_set.append((setter, ch.position_per_unit))
-        self.sat_get = [
-            self.sim.prop(f"{ch.actuator}/saturated").get if ch.actuator else None
-            for ch in profile.inputs
+        prop = self.sim.prop
+        self.raw_get = [prop(p).get for p in (*STATE_PROPERTIES, "position/h-agl-ft")]
+        self.wow = [prop(f"gear/unit[{i}]/WOW").get for i in range(self._n_gear())]
+        self.pos_get = [prop(p).get for p in c.position_properties] + [
+            prop(f"{ch.actuator}/saturated").get if ch.actuator else _zero for ch in profile.inputs
         ]
-        self.agl = self.sim.prop("position/h-agl-ft").get
-        self.alpha = self.sim.prop("aero/alpha-deg").get
-        self.wow = [self.sim.prop(f"gear/unit[{i}]/WOW").get for i in range(self._n_gear())]
-        self.gust = scenario.wind if scenario.wind.gust_kt > 0 else None
-        self.u_path = np.zeros(self.coords.m)
+        self.cmd_set = [
+            (prop(p, writable=True).set, base, j)
+            for j, (props, bases) in enumerate(
+                zip(c.command_properties, c.command_base, strict=True)
+            )
+            for p, base in zip(props, bases, strict=True)
+        ]
+        self.alpha, self.agl = prop("aero/alpha-deg").get, prop("position/h-agl-ft").get
+        self.gust = scenario.wind
+        self.gust_frame = (
+            int(round(scenario.wind.gust_start_s / point.dt)) if scenario.wind.gust_kt > 0 else -1
+        )
+        ref = scenario.faults.reference_deviation(c.position_trim)
+        self.C = np.concatenate(
+            [
+                [c.vt0_mps, c.alpha0_deg, c.theta0_deg, c.h0_m, c.tan_gamma0],
+                [
+                    envelope.max_abs_dv_mps,
+                    envelope.max_abs_dalpha_deg,
+                    0.0,
+                    envelope.max_abs_dtheta_deg,
+                    envelope.max_abs_dh_m,
+                    envelope.alpha_max_deg,
+                    envelope.min_agl_ft,
+                ],
+                [0.0, 1.0 if self.layer.on_command_path else 0.0],
+                c.command_per_unit,
+                c.position_per_unit,
+                c.position_trim,
+                ref,
+            ]
+        )
+        if self.schedule is not None:
+            ds, self.tx, self.tu = _schedule_tables(self.schedule, c.input_names)
+            self.C[kernel.C_DS] = ds
+        else:
+            self.tx, self.tu = np.zeros((2, 5)), np.zeros((2, c.m))
 
     def _n_gear(self) -> int:
         i = 0
@@ -176,12 +220,29 @@ class _SixDof:
             i += 1
         return i
 
-    def stop_reason(self, x: np.ndarray) -> str | None:
-        """Ground contact, stall, envelope or non-finite state."""
-        for get in self.wow:
-            if get() > 0.5:
-                return "ground contact (weight on wheels)"
-        return self.envelope.violation(x, self.alpha(), self.agl())
+    def ground_contact(self) -> bool:
+        """Weight on any wheel."""
+        return any(get() > 0.5 for get in self.wow)
+
+    def stop_reason(self, code: int, x: np.ndarray) -> str:
+        """Words for a kernel stop code."""
+        if code == 8 or self.ground_contact():
+            return "ground contact (weight on wheels)"
+        if code == 10:
+            return "adaptive estimates diverged"
+        return self.envelope.violation(x, self.alpha(), self.agl()) or f"stop code {code}"
+
+
+def _zero() -> float:
+    return 0.0
+
+
+def _schedule_tables(schedule, input_names) -> tuple[float, np.ndarray, np.ndarray]:  # noqa: ANN001
+    s = np.array(schedule.distance_m)
+    zeros = np.zeros(len(s))
+    tx = np.stack([schedule.dv, schedule.dalpha, zeros, schedule.dtheta, zeros], 1)
+    tu = np.stack([schedule.inputs[n] for n in input_names], 1)
+    return float(s[1] - s[0]), tx, tu
 
 
 def run(
@@ -232,7 +293,9 @@ def _deviation_limits(sim: Any, coords: Any) -> np.ndarray | None:
 
 
 class _Loop:
-    """The per-frame loop; state kept in preallocated arrays."""
+    """The per-frame loop. Time-only terms are tabulated before it; per frame only JSBSim
+    property reads/writes and compiled kernels (:mod:`aftc_jsb.kernel`) run, into
+    preallocated arrays."""
 
     def __init__(self, scenario, point, model, gains, plants, envelope, m) -> None:  # noqa: ANN001
         self.scenario, self.plants, self.m = scenario, plants, m
@@ -241,11 +304,17 @@ class _Loop:
         n = len(STATE_NAMES)
         self.log = RunLog(self.frames, n, m, scenario.input_names)
         self.log.t[:] = np.arange(self.frames) * self.dt
-        self.faults = scenario.faults
         self.dist = scenario.disturbance
+        self.g_active = bool(self.dist.G)
+        self.g_fn = (
+            kernel.compile_state_expressions(tuple(g.source for g in self.dist.G))
+            if self.g_active
+            else None
+        )
         self.terminations = {p: "completed" for p in plants}
         self.alive = {p: True for p in plants}
-        self.laws = {p: make_law(scenario, gains, m) if gains else NoControl(m) for p in plants}
+        self._tabulate(scenario, gains, m)
+        kernel.warm_up(m)
         self.six = _SixDof(point, scenario, envelope) if "6dof" in plants else None
         self.injection = self._injection_note()
         disc = discretize(model.a, model.b, self.dt)
@@ -253,12 +322,47 @@ class _Loop:
         coords = paper_coordinates(point)
         self.ref = scenario.faults.reference_deviation(coords.position_trim)
         self.lin_limits = _deviation_limits(self.six.sim if self.six else restore(point), coords)
-        self.x = {p: np.array(scenario.x0, dtype=float) for p in plants}
-        self.u = {p: np.zeros(m) for p in plants}
-        self.uc = {p: np.zeros(m) for p in plants}
-        self.d = {p: np.zeros(m) for p in plants}
-        self.rho, self.sigma, self.u_d = np.ones(m), np.zeros(m), np.zeros(m)
-        self.x_next, self.gu = np.zeros(n), np.zeros(n)
+        self.S = {}
+        for p in plants:
+            S = np.zeros(kernel.work_size(m))
+            S[:n] = scenario.x0
+            st = n + 3 * m
+            S[st], S[st + 1] = scenario.law.k4_hat0, scenario.law.k5_hat0
+            self.S[p] = S
+        self.xn = np.zeros(n)
+        self.raw = np.zeros(len(self.six.raw_get)) if self.six else np.zeros(0)
+        self.pos = np.zeros(2 * m)
+        self.cmd = np.zeros(m)
+        self.g_view = {p: self.S[p][n + 2 * m : n + 3 * m] for p in plants}
+        self.x_view = {p: self.S[p][:n] for p in plants}
+        self.diverged_index = n + 3 * m + 2
+        self.fw_on = bool(self.F[3].any())
+
+    def _tabulate(self, scenario: Scenario, gains: LawInputs | None, m: int) -> None:
+        """Faults (eq. 17), gamma(t), F w(t) and the (R, K_t) segment for every frame."""
+        N, faults = self.frames, scenario.faults
+        F = self.F = np.zeros((4, N, m))  # rho, sigma, u_d, F w(t)
+        F[0] = 1.0
+        self.gam = np.full(N, 1.0)
+        t = self.log.t
+        zero_x = np.zeros(len(STATE_NAMES))
+        only_w = MatchedDisturbance(w=self.dist.w, F=self.dist.F)
+        gamma = scenario.law.gamma_function() if scenario.law.kind == "adaptive" else None
+        for k in range(N):
+            faults.evaluate(t[k], F[0, k], F[1, k], F[2, k])
+            if only_w.active:
+                only_w.evaluate(t[k], zero_x, F[3, k])
+            if gamma is not None:
+                self.gam[k] = gamma(t[k])
+        changed = np.ones(N, dtype=bool)
+        changed[1:] = np.any(np.diff(F[:3], axis=1) != 0, axis=(0, 2))
+        self.fault_changed = changed
+        times = {f.onset_s for f in faults.jsbsim_only()}
+        times |= {f.end_s for f in faults.jsbsim_only() if f.end_s is not None}
+        self.malfunction_frames = {int(round(ts / self.dt)) for ts in times} | {0}
+        for i, key in enumerate(("rho", "sigma", "u_d")):
+            self.log.faults[key][:] = F[i]
+        self.kind, self.M_tab, self.seg, self.lp = _law_tables(scenario, gains, m, t, self.dt)
 
     def _injection_note(self) -> str:
         if self.six is None:
@@ -270,96 +374,158 @@ class _Loop:
     def run(self) -> int:
         """Every frame until the end or until both plants stop; returns frames logged."""
         k = 0
+        six_on = self.six is not None
+        lin_on = "linear" in self.plants
+        count = self.frames
         try:
             for k in range(self.frames):
-                t = k * self.dt
-                self.faults.evaluate(t, self.rho, self.sigma, self.u_d)
-                self._log_faults(k)
-                if self.six is not None and self.alive["6dof"]:
-                    self._six_frame(k, t)
-                if "linear" in self.plants and self.alive["linear"]:
-                    self._linear_frame(k, t)
-                if not any(self.alive.values()):
-                    return k + 1
+                if six_on and self.alive["6dof"]:
+                    self._six_frame(k)
+                if lin_on and self.alive["linear"]:
+                    self._linear_frame(k)
+                if not (self.alive.get("6dof") or self.alive.get("linear")):
+                    count = k + 1
+                    break
         except KeyboardInterrupt:
             for p in self.plants:
                 if self.alive[p]:
                     self.terminations[p] = f"interrupted at t = {k * self.dt:.3f} s"
-            return k
-        return self.frames
+            count = k
+        self._finish()
+        return count
 
-    def _log_faults(self, k: int) -> None:
-        lf = self.log.faults
-        lf["rho"][k], lf["sigma"][k], lf["u_d"][k] = self.rho, self.sigma, self.u_d
+    def _finish(self) -> None:
+        """Saturation flags of the linear plant against the 6-DOF's position limits."""
+        if self.lin_limits is not None and "linear" in self.plants:
+            n, m = len(STATE_NAMES), self.m
+            uc = self.log.data["linear"][:, n + m : n + 2 * m]
+            with np.errstate(invalid="ignore"):
+                sat = (uc < self.lin_limits[0]) | (uc > self.lin_limits[1])
+            self.log.linear_saturation = sat
 
-    def _stop(self, plant: str, reason: str, t: float) -> None:
+    def _stop(self, plant: str, reason: str, k: int) -> None:
         self.alive[plant] = False
-        self.terminations[plant] = f"{reason} at t = {t:.3f} s"
+        self.terminations[plant] = f"{reason} at t = {k * self.dt:.3f} s"
 
-    def _six_frame(self, k: int, t: float) -> None:
-        six, x, u, d = self.six, self.x["6dof"], self.u["6dof"], self.d["6dof"]
-        law, rec = self.laws["6dof"], self.log.data["6dof"]
-        six.io.read_state(x)
-        reason = six.stop_reason(x) or (law.reason if law.diverged else None)
-        if reason:
-            self._stop("6dof", reason, t)
+    def _six_frame(self, k: int) -> None:
+        six, S, raw, cmd = self.six, self.S["6dof"], self.raw, self.cmd
+        for i, get in enumerate(six.raw_get):
+            raw[i] = get()
+        if raw[6] < GEAR_CHECK_AGL_FT and six.ground_contact():
+            self._stop("6dof", "ground contact (weight on wheels)", k)
             return
-        law.compute(t, x, u)
-        try:
-            self.dist.evaluate(t, x, d)
-        except (ArithmeticError, ValueError) as exc:
-            self._stop("6dof", f"disturbance expression failed ({exc})", t)
+        if self.g_active:
+            code = kernel.six_state(raw, six.C, six.tx, six.tu, S, self.m)
+            if code == 0:
+                if not self._g(k, "6dof"):
+                    return
+                kernel.six_command(
+                    k, self.kind, self.M_tab, self.seg, self.gam, self.lp, self.F, six.C, S, cmd
+                )
+        else:
+            code = kernel.six_step(
+                k,
+                self.kind,
+                self.M_tab,
+                self.seg,
+                self.gam,
+                self.lp,
+                self.F,
+                six.C,
+                raw,
+                six.tx,
+                six.tu,
+                S,
+                cmd,
+            )
+        if code:
+            self._stop("6dof", six.stop_reason(code, self.x_view["6dof"]), k)
             return
-        self._write_six_commands(t, u, d)
-        if six.gust is not None and k == int(round(six.gust.gust_start_s / self.dt)):
+        if not six.layer.on_command_path:
+            self._six_fault_layer(k)
+        for setter, base, j in six.cmd_set:
+            setter(base + cmd[j])
+        if k == six.gust_frame:
             six.sim.set_many(six.gust.gust_settings())
         six.sim.run()
-        rec["x"][k], rec["u_cmd"][k], rec["disturbance"][k] = x, u, d
-        six.io.read_applied(rec["u_app"][k])
-        self.log.positions[k] = six.io.read_raw_positions()
-        for j, get in enumerate(six.sat_get):
-            if get is not None:
-                rec["saturated"][k, j] = get() > 0.5
-        law.advance(t, x, self.dt)
-        rec["k4_hat"][k], rec["k5_hat"][k] = law.k4_hat, law.k5_hat
-        rec["norm_RKx"][k] = getattr(law, "norm_RKx", math.nan)
+        pos = self.pos
+        for j, get in enumerate(six.pos_get):
+            pos[j] = get()
+        kernel.six_after(
+            k, self.kind, self.gam, self.lp, self.F, six.C, pos, S, self.log.data["6dof"]
+        )
 
-    def _write_six_commands(self, t: float, u: np.ndarray, d: np.ndarray) -> None:
+    def _six_fault_layer(self, k: int) -> None:
         six = self.six
-        if six.layer.on_command_path:  # eq. 17 and the matched disturbance in Python
-            self.faults.apply(u, six.ref, self.rho, self.sigma, self.u_d, six.u_path)
-            six.u_path += d
-            six.io.write_command(six.u_path)
-            return
-        six.layer.write(t, self.rho, self.sigma, self.u_d)
-        for j, (setter, per_unit) in enumerate(six.dist_set):
-            setter(d[j] / per_unit)
-        six.io.write_command(u)
+        if self.fault_changed[k]:
+            six.layer.write(k * self.dt, self.F[0, k], self.F[1, k], self.F[2, k])
+        if k in self.malfunction_frames:
+            six.layer.switch_malfunctions(k * self.dt)
+        if self.g_active or self.fw_on:
+            g = self.g_view["6dof"]
+            for j, (setter, per_unit) in enumerate(six.dist_set):
+                setter((g[j] + self.F[3, k, j]) / per_unit)
 
-    def _linear_frame(self, k: int, t: float) -> None:
-        x, u, uc, d = self.x["linear"], self.u["linear"], self.uc["linear"], self.d["linear"]
-        law, rec = self.laws["linear"], self.log.data["linear"]
-        if law.diverged or not math.isfinite(x.sum()) or np.abs(x).max() > LINEAR_LIMIT:
-            self._stop("linear", law.reason if law.diverged else "linear state diverged", t)
-            return
-        law.compute(t, x, u)
+    def _g(self, k: int, plant: str) -> bool:
+        """G(x) (user expressions, Python) into the plant's d; False (plant stops) if it fails."""
         try:
-            self.dist.evaluate(t, x, d)
+            self.g_fn(self.x_view[plant], k * self.dt, self.g_view[plant])
         except (ArithmeticError, ValueError) as exc:
-            self._stop("linear", f"disturbance expression failed ({exc})", t)
+            self._stop(plant, f"disturbance expression failed ({exc})", k)
+            return False
+        return True
+
+    def _linear_frame(self, k: int) -> None:
+        S = self.S["linear"]
+        if S[self.diverged_index]:
+            self._stop("linear", _estimate_reason(S, self.m), k)
             return
-        self.faults.apply(u, self.ref, self.rho, self.sigma, self.u_d, uc)
-        uc += d
-        rec["x"][k], rec["u_cmd"][k], rec["u_app"][k], rec["disturbance"][k] = x, u, uc, d
-        if self.lin_limits is not None:
-            rec["saturated"][k] = (uc < self.lin_limits[0]) | (uc > self.lin_limits[1])
-        np.dot(self.Phi, x, out=self.x_next)
-        np.dot(self.Gamma, uc, out=self.gu)
-        self.x_next += self.gu
-        law.advance(t, x, self.dt)
-        x[:] = self.x_next
-        rec["k4_hat"][k], rec["k5_hat"][k] = law.k4_hat, law.k5_hat
-        rec["norm_RKx"][k] = getattr(law, "norm_RKx", math.nan)
+        if self.g_active and not self._g(k, "linear"):
+            return
+        big = kernel.linear_frame(
+            k,
+            self.kind,
+            self.M_tab,
+            self.seg,
+            self.gam,
+            self.lp,
+            self.Phi,
+            self.Gamma,
+            self.ref,
+            self.F,
+            S,
+            self.xn,
+            self.log.data["linear"],
+        )
+        if big > LINEAR_LIMIT:
+            self._stop("linear", "linear state diverged", k + 1)
+
+
+def _estimate_reason(S: np.ndarray, m: int) -> str:
+    st = len(STATE_NAMES) + 3 * m
+    return (
+        f"adaptive estimates diverged (k4_hat = {S[st]:.3g}, k5_hat = {S[st + 1]:.3g}, "
+        f"bound {DEFAULT_BOUND:.3g})"
+    )
+
+
+def _law_tables(scenario: Scenario, gains: LawInputs | None, m: int, t: np.ndarray, dt: float):  # noqa: ANN202
+    """Law kind, the stacked [K_t; R K_t] per segment, the segment of each frame, parameters."""
+    law = scenario.law
+    n = len(STATE_NAMES)
+    if gains is None or law.kind == "none":
+        return (
+            kernel.LAW_NONE,
+            np.zeros((1, 2 * m, n)),
+            np.zeros(len(t), dtype=np.int64),
+            np.array([1.0, 1.0, 1.0, DEFAULT_BOUND, dt]),
+        )
+    segments = [(gains.R, gains.K_t)] + [(R, K) for _, R, K in gains.schedule]
+    M_tab = np.stack([np.vstack((K, R @ K)) for R, K in segments])
+    starts = np.array([ts for ts, _, _ in gains.schedule])
+    seg = np.searchsorted(starts, t, side="right").astype(np.int64)
+    kind = kernel.LAW_ADAPTIVE if law.kind == "adaptive" else kernel.LAW_LQR
+    return kind, M_tab, seg, np.array([law.eps, law.r4, law.r5, DEFAULT_BOUND, dt])
 
 
 def fault_onset(scenario: Scenario) -> float | None:

@@ -118,3 +118,32 @@ def test_a_gain_for_another_trim_is_refused_naming_the_file(bundle, tmp_path) ->
     (copy / "gains" / "K_t_Q10_R0.01.json").unlink()
     with pytest.raises(AftcError, match=r"K_t_Q10_R0.01.json not found"):
         run(load_scenario("paper-fig"), bundle=ModelBundle.open(copy))
+
+
+def test_compiled_loop_matches_the_reference_law_classes(bundle: ModelBundle) -> None:
+    """paper-fig-slow on the linear plant: the runner's compiled frame vs law.AdaptiveLaw,
+    faults.FaultSet and linear_plant.discretize stepped in plain Python."""
+    from aftc_jsb.linear_plant import discretize
+    from aftc_jsb.runner import make_law, resolve_gains
+
+    sc = _scenario("paper-fig-slow", duration_s=20.0)
+    res = run(sc, plant="linear", bundle=bundle)
+    model = bundle.linear_model("identified")
+    plant = discretize(model.a, model.b, bundle.trim_point.dt)
+    law = make_law(sc, resolve_gains(sc, bundle), 3)
+    x, u, uc, d = np.array(sc.x0), np.zeros(3), np.zeros(3), np.zeros(3)
+    rho, sigma, u_d, ref = np.ones(3), np.zeros(3), np.zeros(3), np.zeros(3)
+    X = res.log[[f"linear.x_{s}" for s in ("dv", "dalpha", "dq", "dtheta", "dh")]].to_numpy()
+    K5 = res.log["linear.k5_hat"].to_numpy()
+    dt = bundle.trim_point.dt
+    for k in range(len(X)):
+        t = k * dt
+        assert np.allclose(X[k], x, rtol=0, atol=1e-10), k
+        assert K5[k] == pytest.approx(law.k5_hat, rel=1e-12), k  # the estimate in force at t_k
+        law.compute(t, x, u)
+        sc.faults.evaluate(t, rho, sigma, u_d)
+        sc.disturbance.evaluate(t, x, d)
+        sc.faults.apply(u, ref, rho, sigma, u_d, uc)
+        uc += d
+        law.advance(t, x, dt)
+        x = plant.Phi @ x + plant.Gamma @ uc

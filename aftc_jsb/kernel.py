@@ -1,0 +1,329 @@
+"""Compiled per-frame arithmetic of the closed loop (numba): the law, eq. 17, the linear step.
+
+The same equations as :mod:`aftc_jsb.law` (the reference implementation, where the
+errata are cited), :mod:`aftc_jsb.faults`, :mod:`aftc_jsb.coords` and
+:mod:`aftc_jsb.linear_plant`, in a form numba compiles, so that a closed-loop frame
+costs little more than JSBSim's own ``run()``. Everything that depends on time only
+(fault schedule, gamma(t), F w(t), the R/K_t segment) is tabulated per frame before
+the loop. Tests check this path against the reference classes frame by frame.
+
+Packed arrays keep the calls short (n = 5 states, m inputs):
+
+- per-plant work vector ``S``: x[0:5], u, u_c, d (G(x)), then st = [k4_hat, k5_hat,
+  diverged, ||R K_t x||], then the trim-schedule offsets ox[5], ou[m];
+- per-plant log ``L`` (frames, C): x, u commanded, u applied, disturbance, k4_hat,
+  k5_hat, ||R K_t x||, then (6-DOF) raw positions and saturation flags;
+- fault/disturbance tables ``F`` (4, frames, m): rho, sigma, u_d, F w(t);
+- 6-DOF constants ``C``: trim offsets [vt0, alpha0, theta0, h0, tan gamma0], limits
+  [|dv|, |dalpha|, -, |dtheta|, |dh|, alpha_max, min AGL], schedule step, command-path
+  flag, then per input: command scale, position scale, trim position, fault reference.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+LAW_NONE, LAW_LQR, LAW_ADAPTIVE = 0, 1, 2
+N_STATES = 5
+C_OFF, C_LIM, C_DS, C_PATH, C_INPUTS = 0, 5, 12, 13, 14  # offsets into the constants vector
+
+
+def work_size(m: int) -> int:
+    """Length of a per-plant work vector."""
+    return N_STATES + 3 * m + 4 + N_STATES + m
+
+
+def log_columns(m: int, with_positions: bool) -> int:
+    """Columns of a per-plant log."""
+    return N_STATES + 3 * m + 3 + (2 * m if with_positions else 0)
+
+
+@njit(cache=True)
+def _one_minus_exp_over(a: float) -> float:
+    """(1 - e^-a) / a, with its series for tiny a."""
+    if a < 1e-6:
+        return 1.0 - 0.5 * a + a * a / 6.0
+    return -math.expm1(-a) / a
+
+
+@njit(cache=True)
+def _control(kind, M, gamma, eps, S, m) -> None:  # noqa: ANN001
+    """u (S[5:5+m]) from x (S[0:5]): (23) with (26)-(28) and erratum 1; LQR; none."""
+    st = N_STATES + 3 * m
+    if kind == LAW_NONE:
+        for j in range(m):
+            S[N_STATES + j] = 0.0
+        S[st + 3] = math.nan
+        return
+    s2 = 0.0
+    if kind == LAW_ADAPTIVE:
+        for j in range(m):
+            rkx = 0.0
+            for i in range(N_STATES):
+                rkx += M[m + j, i] * S[i]
+            s2 += rkx * rkx
+    s = math.sqrt(s2)
+    k4, k5 = S[st], S[st + 1]
+    c1 = -eps if kind == LAW_ADAPTIVE else -1.0  # (26) or LQR
+    c2 = -(k4 * k4) / (k4 * s + gamma) if kind == LAW_ADAPTIVE else 0.0  # (27), erratum 1
+    c3 = -0.5 * k5 if kind == LAW_ADAPTIVE else 0.0  # (28)
+    total = 0.0
+    for j in range(m):
+        kx = 0.0
+        rkx = 0.0
+        for i in range(N_STATES):
+            kx += M[j, i] * S[i]
+            rkx += M[m + j, i] * S[i]
+        u = c1 * kx + (c2 + c3) * rkx  # (23)
+        S[N_STATES + j] = u
+        total += u * u
+    S[st + 3] = s if kind == LAW_ADAPTIVE else math.nan
+    if not math.isfinite(total):
+        for j in range(m):
+            S[N_STATES + j] = 0.0
+        S[st + 2] = 1.0
+
+
+@njit(cache=True)
+def _advance(kind, r4, r5, bound, gamma, dt, S, m) -> None:  # noqa: ANN001
+    """(30)-(31), errata 2-3: exact for x and gamma held over the frame; freeze on overflow."""
+    st = N_STATES + 3 * m
+    if kind != LAW_ADAPTIVE or S[st + 2] != 0.0:
+        return
+    s = S[st + 3]
+    a4 = r4 * gamma * dt
+    a5 = r5 * gamma * dt
+    k4 = S[st] * math.exp(-a4) + 2.0 * r4 * s * dt * _one_minus_exp_over(a4)
+    k5 = S[st + 1] * math.exp(-a5) + r5 * s * s * dt * _one_minus_exp_over(a5)
+    if not (math.isfinite(k4) and k4 <= bound and math.isfinite(k5) and k5 <= bound):
+        S[st + 2] = 1.0
+    if math.isfinite(k4):
+        S[st] = k4
+    if math.isfinite(k5):
+        S[st + 1] = k5
+
+
+@njit(cache=True)
+def _faulted(k, F, ref, S, m) -> None:  # noqa: ANN001
+    """u_c = ref + rho (u - ref) + sigma u_d (eq. 17) + G(x) + F w(t), into S[u_c]."""
+    for j in range(m):
+        u = S[N_STATES + j]
+        S[N_STATES + m + j] = (
+            ref[j]
+            + F[0, k, j] * (u - ref[j])
+            + F[1, k, j] * F[2, k, j]
+            + F[3, k, j]
+            + S[N_STATES + 2 * m + j]
+        )
+
+
+@njit(cache=True)
+def _log_common(k, F, S, L, m) -> None:  # noqa: ANN001
+    st = N_STATES + 3 * m
+    for i in range(N_STATES):
+        L[k, i] = S[i]
+    for j in range(m):
+        L[k, N_STATES + j] = S[N_STATES + j]
+        L[k, N_STATES + 3 * m - m + j] = F[3, k, j] + S[N_STATES + 2 * m + j]
+    L[k, N_STATES + 3 * m] = S[st]
+    L[k, N_STATES + 3 * m + 1] = S[st + 1]
+    L[k, N_STATES + 3 * m + 2] = S[st + 3]
+
+
+@njit(cache=True)
+def linear_frame(k, kind, M_tab, seg, gam, lp, Phi, Gamma, ref, F, S, xn, L) -> float:  # noqa: ANN001
+    """One frame of the linear reference: law, eq. 17, disturbance, exact ZOH step, log.
+
+    ``lp`` = [eps, r4, r5, bound, dt]. Returns max |x_{k+1}| (inf if non-finite).
+    """
+    m = ref.shape[0]
+    _control(kind, M_tab[seg[k]], gam[k], lp[0], S, m)
+    _faulted(k, F, ref, S, m)
+    _log_common(k, F, S, L, m)
+    for j in range(m):
+        L[k, N_STATES + m + j] = S[N_STATES + m + j]  # applied = u_c
+    for i in range(N_STATES):
+        acc = 0.0
+        for c in range(N_STATES):
+            acc += Phi[i, c] * S[c]
+        for j in range(m):
+            acc += Gamma[i, j] * S[N_STATES + m + j]
+        xn[i] = acc
+    _advance(kind, lp[1], lp[2], lp[3], gam[k], lp[4], S, m)
+    big = 0.0
+    for i in range(N_STATES):
+        S[i] = xn[i]
+        if not math.isfinite(xn[i]):
+            big = math.inf
+        elif abs(xn[i]) > big:
+            big = abs(xn[i])
+    return big
+
+
+@njit(cache=True)
+def six_state(raw, C, tx, tu, S, m) -> int:  # noqa: ANN001
+    """x from JSBSim values (as coords.PaperCoordinates.state_from_raw), from the local trim
+    when a schedule is set; 0 inside the envelope, else a code for the limit that failed.
+
+    ``raw``: the STATE_PROPERTIES values, AGL (ft), then weight-on-wheels flags.
+    """
+    o = S.shape[0] - N_STATES - m  # ox, then ou
+    S[0] = raw[0] * 0.3048 - C[0]
+    S[1] = raw[1] - C[1]
+    S[2] = raw[2] * 57.29577951308232
+    S[3] = raw[3] - C[2]
+    S[4] = raw[4] * 0.3048 - (C[3] + raw[5] * C[4])
+    if C[C_DS] > 0.0:
+        last = tx.shape[0] - 1
+        f = min(max(raw[5] / C[C_DS], 0.0), last - 1e-6)
+        i = int(f)
+        w = f - i
+        for c in range(N_STATES):
+            S[o + c] = (1.0 - w) * tx[i, c] + w * tx[i + 1, c]
+            S[c] -= S[o + c]
+        for c in range(m):
+            S[o + N_STATES + c] = (1.0 - w) * tu[i, c] + w * tu[i + 1, c]
+    for i in range(N_STATES):
+        if not math.isfinite(S[i]):
+            return 9
+    for i in range(7, raw.shape[0]):
+        if raw[i] > 0.5:
+            return 8
+    if raw[6] < C[C_LIM + 6]:
+        return 7
+    if raw[1] > C[C_LIM + 5]:
+        return 6
+    for i in (0, 1, 3, 4):
+        if abs(S[i]) > C[C_LIM + i]:
+            return i + 1
+    if S[N_STATES + 3 * m + 2] != 0.0:
+        return 10
+    return 0
+
+
+@njit(cache=True)
+def six_command(k, kind, M_tab, seg, gam, lp, F, C, S, cmd) -> None:  # noqa: ANN001
+    """The law on the 6-DOF and the command values' deviation part (property units).
+
+    On the command path (no FCS fault layer) eq. 17 and the disturbance are applied here;
+    otherwise the FCS applies them and the command is the law's u.
+    """
+    m = cmd.shape[0]
+    _control(kind, M_tab[seg[k]], gam[k], lp[0], S, m)
+    base = C_INPUTS
+    if C[C_PATH] > 0.0:
+        _faulted(k, F, C[base + 3 * m : base + 4 * m], S, m)
+    else:
+        for j in range(m):
+            S[N_STATES + m + j] = S[N_STATES + j]
+    ou = S.shape[0] - m
+    for j in range(m):
+        cmd[j] = (S[N_STATES + m + j] + S[ou + j]) * C[base + j]
+
+
+@njit(cache=True)
+def six_step(k, kind, M_tab, seg, gam, lp, F, C, raw, tx, tu, S, cmd) -> int:  # noqa: ANN001
+    """six_state and, inside the envelope, six_command (when G(x) is not needed in between)."""
+    m = cmd.shape[0]
+    code = six_state(raw, C, tx, tu, S, m)
+    if code == 0:
+        six_command(k, kind, M_tab, seg, gam, lp, F, C, S, cmd)
+    return code
+
+
+@njit(cache=True)
+def six_after(k, kind, gam, lp, F, C, pos, S, L) -> None:  # noqa: ANN001
+    """After JSBSim's step: log the frame (applied u from the local trim) and advance.
+
+    ``pos``: the position properties' values, then saturation flags.
+    """
+    m = pos.shape[0] // 2
+    _log_common(k, F, S, L, m)
+    ou = S.shape[0] - m
+    base = C_INPUTS
+    for j in range(m):
+        p = pos[j]
+        L[k, N_STATES + m + j] = p * C[base + m + j] - C[base + 2 * m + j] - S[ou + j]
+        L[k, N_STATES + 3 * m + 3 + j] = p
+        L[k, N_STATES + 3 * m + 3 + m + j] = pos[m + j]
+    _advance(kind, lp[1], lp[2], lp[3], gam[k], lp[4], S, m)
+
+
+def warm_up(m: int = 3) -> None:
+    """Compile (or load from numba's cache) every kernel once, outside any timed loop."""
+    n = N_STATES
+    M_tab, seg, gam = np.zeros((1, 2 * m, n)), np.zeros(1, dtype=np.int64), np.full(1, 0.02)
+    lp = np.array([1.0, 1.0, 1.0, 1e9, 0.01])
+    F = np.zeros((4, 1, m))
+    F[0] = 1.0
+    C = np.zeros(C_INPUTS + 4 * m)
+    S = np.zeros(work_size(m))
+    L6, Ll = np.zeros((1, log_columns(m, True))), np.zeros((1, log_columns(m, False)))
+    for kind in (LAW_NONE, LAW_LQR, LAW_ADAPTIVE):
+        linear_frame(
+            0,
+            kind,
+            M_tab,
+            seg,
+            gam,
+            lp,
+            np.eye(n),
+            np.zeros((n, m)),
+            np.zeros(m),
+            F,
+            S,
+            np.zeros(n),
+            Ll,
+        )
+        six_step(
+            0,
+            kind,
+            M_tab,
+            seg,
+            gam,
+            lp,
+            F,
+            C,
+            np.zeros(10),
+            np.zeros((2, n)),
+            np.zeros((2, m)),
+            S,
+            np.zeros(m),
+        )
+        six_after(0, kind, gam, lp, F, C, np.zeros(2 * m), S, L6)
+
+
+@njit(cache=True)
+def _sign(v: float) -> float:
+    return math.copysign(1.0, v) if v != 0.0 else 0.0
+
+
+_COMPILED: dict[tuple[str, ...], object] = {}
+_MATH_NAMES = ("sin", "cos", "tan", "exp", "sqrt", "tanh", "atan")
+
+
+def compile_state_expressions(sources: tuple[str, ...]):  # noqa: ANN201
+    """``f(x, t, out)`` writing out[j] = sources[j](x1..x5, t), compiled with numba.
+
+    The sources are expressions already validated by :mod:`aftc_jsb.disturbances` (a
+    whitelist of arithmetic and math functions); they are rebuilt from their AST, not
+    pasted as text, and compiled once per distinct tuple in a process.
+    """
+    import ast
+
+    if sources in _COMPILED:
+        return _COMPILED[sources]
+    body = "\n".join(
+        f"    out[{j}] = {ast.unparse(ast.parse(src, mode='eval').body)}"
+        for j, src in enumerate(sources)
+    )
+    text = f"def f(x, t, out):\n    x1, x2, x3, x4, x5 = x[0], x[1], x[2], x[3], x[4]\n{body}\n"
+    scope = {name: getattr(math, name) for name in _MATH_NAMES}
+    scope.update({"abs": abs, "min": min, "max": max, "sign": _sign, "pi": math.pi, "e": math.e})
+    exec(compile(text, "<G(x)>", "exec"), scope)  # noqa: S102 (whitelisted expressions only)
+    fn = njit(scope["f"])
+    _COMPILED[sources] = fn
+    return fn
