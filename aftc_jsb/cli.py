@@ -54,7 +54,9 @@ def _matrix_arg(text: str | None, size: int, default: float, name: str):  # noqa
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
-        raise AftcError(f"--{name} must be a number or comma-separated diagonal, got {text!r}")
+        raise AftcError(
+            f"--{name} must be a number or comma-separated diagonal, got {text!r}"
+        ) from None
     if len(values) == 1:
         return values[0] * np.eye(size)
     if len(values) != size:
@@ -251,6 +253,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("aftc-jsb: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into a reader that stopped (e.g. head)
+        return 0
 
 
 if __name__ == "__main__":

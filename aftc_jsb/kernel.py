@@ -13,7 +13,9 @@ Packed arrays keep the calls short (n = 5 states, m inputs):
   diverged, ||R K_t x||], then the trim-schedule offsets ox[5], ou[m];
 - per-plant log ``L`` (frames, C): x, u commanded, u applied, disturbance, k4_hat,
   k5_hat, ||R K_t x||, then (6-DOF) raw positions and saturation flags;
-- fault/disturbance tables ``F`` (4, frames, m): rho, sigma, u_d, F w(t);
+- fault/disturbance tables ``F`` (7, frames, m): rho, sigma, u_d, F w(t), then for the
+  linear plant's emulation of JSBSim-only faults: lower and upper position limits and the
+  rate limit (deviations from trim; infinite when no such fault acts);
 - 6-DOF constants ``C``: trim offsets [vt0, alpha0, theta0, h0, tan gamma0], limits
   [|dv|, |dalpha|, -, |dtheta|, |dh|, alpha_max, min AGL], schedule step, command-path
   flag, then per input: command scale, position scale, trim position, fault reference.
@@ -141,7 +143,15 @@ def linear_frame(k, kind, M_tab, seg, gam, lp, Phi, Gamma, ref, F, S, xn, L) -> 
     """
     m = ref.shape[0]
     _control(kind, M_tab[seg[k]], gam[k], lp[0], S, m)
+    for j in range(m):
+        xn[j] = S[N_STATES + m + j]  # the previous frame's u_c, for the rate limit
     _faulted(k, F, ref, S, m)
+    for j in range(m):
+        uc = S[N_STATES + m + j]
+        if k > 0:
+            step = F[6, k, j] * lp[4]
+            uc = min(max(uc, xn[j] - step), xn[j] + step)
+        S[N_STATES + m + j] = min(max(uc, F[4, k, j]), F[5, k, j])
     _log_common(k, F, S, L, m)
     for j in range(m):
         L[k, N_STATES + m + j] = S[N_STATES + m + j]  # applied = u_c
@@ -257,8 +267,9 @@ def warm_up(m: int = 3) -> None:
     n = N_STATES
     M_tab, seg, gam = np.zeros((1, 2 * m, n)), np.zeros(1, dtype=np.int64), np.full(1, 0.02)
     lp = np.array([1.0, 1.0, 1.0, 1e9, 0.01])
-    F = np.zeros((4, 1, m))
+    F = np.zeros((7, 1, m))
     F[0] = 1.0
+    F[4], F[5], F[6] = -np.inf, np.inf, np.inf
     C = np.zeros(C_INPUTS + 4 * m)
     S = np.zeros(work_size(m))
     L6, Ll = np.zeros((1, log_columns(m, True))), np.zeros((1, log_columns(m, False)))

@@ -321,7 +321,9 @@ class _Loop:
         self.Phi, self.Gamma = disc.Phi, disc.Gamma
         coords = paper_coordinates(point)
         self.ref = scenario.faults.reference_deviation(coords.position_trim)
-        self.lin_limits = _deviation_limits(self.six.sim if self.six else restore(point), coords)
+        sim = self.six.sim if self.six else restore(point)
+        self.lin_limits = _deviation_limits(sim, coords)
+        self.F_lin = self._emulate_jsbsim_faults(sim, coords) if "linear" in plants else self.F
         self.S = {}
         for p in plants:
             S = np.zeros(kernel.work_size(m))
@@ -341,8 +343,9 @@ class _Loop:
     def _tabulate(self, scenario: Scenario, gains: LawInputs | None, m: int) -> None:
         """Faults (eq. 17), gamma(t), F w(t) and the (R, K_t) segment for every frame."""
         N, faults = self.frames, scenario.faults
-        F = self.F = np.zeros((4, N, m))  # rho, sigma, u_d, F w(t)
+        F = self.F = np.zeros((7, N, m))  # rho, sigma, u_d, F w(t), limits (see kernel)
         F[0] = 1.0
+        F[4], F[5], F[6] = -np.inf, np.inf, np.inf
         self.gam = np.full(N, 1.0)
         t = self.log.t
         zero_x = np.zeros(len(STATE_NAMES))
@@ -363,6 +366,27 @@ class _Loop:
         for i, key in enumerate(("rho", "sigma", "u_d")):
             self.log.faults[key][:] = F[i]
         self.kind, self.M_tab, self.seg, self.lp = _law_tables(scenario, gains, m, t, self.dt)
+
+    def _emulate_jsbsim_faults(self, sim: Any, coords: Any) -> np.ndarray:
+        """The linear plant's tables with JSBSim-only faults emulated on u_c: float (surface
+        at 0), hardover (at the limit on the trim side), reduced position or rate limits."""
+        F = self.F.copy()
+        t = self.log.t
+        trim = np.array(coords.position_trim)
+        for f in self.scenario.faults.jsbsim_only():
+            j = self.scenario.input_names.index(f.actuator)
+            ch = sim.profile.channel(f.actuator)
+            on = (t >= f.onset_s) & ((t < f.end_s) if f.end_s is not None else True)
+            if f.kind in ("float", "hardover"):
+                lo, hi = (sim.get(p) * ch.position_per_unit for p in ch.limits[:2])
+                target = 0.0 if f.kind == "float" else (hi if trim[j] >= 0 else lo)
+                F[0, on, j], F[1, on, j], F[2, on, j] = 0.0, 1.0, target - trim[j] - self.ref[j]
+            elif f.kind == "position_limit":
+                lo, hi = f.position_limits
+                F[4, on, j], F[5, on, j] = lo - trim[j], hi - trim[j]
+            elif f.kind == "rate_limit":
+                F[6, on, j] = f.rate_limit
+        return F
 
     def _injection_note(self) -> str:
         if self.six is None:
@@ -492,7 +516,7 @@ class _Loop:
             self.Phi,
             self.Gamma,
             self.ref,
-            self.F,
+            self.F_lin,
             S,
             self.xn,
             self.log.data["linear"],
