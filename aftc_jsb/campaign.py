@@ -1132,30 +1132,38 @@ def default_metric(spec: CampaignSpec) -> str:
 
 
 def plot_campaign(df: pd.DataFrame, spec: CampaignSpec, path: str | Path) -> Path:
-    """A key metric over the campaign: heatmap (2-D grid), line (1-D grid), scatter (random)."""
+    """A key metric over the campaign: heatmap (2-D grid), line (1-D grid), scatter (random).
+
+    Failed runs are marked with a red x, runs whose plant stopped early (ground, envelope,
+    divergence) with open markers, or with a triangle if the metric has no value."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     metric = spec.plot.metric or default_metric(spec)
-    params = spec.parameters
-    x = spec.plot.x or (params[0] if params else None)
+    x = spec.plot.x or (spec.parameters[0] if spec.parameters else None)
     y = spec.plot.y
     if y is None and spec.plot.x is None and len(spec.grid) >= 2:
         y = list(spec.grid)[1]
-    values = df[metric].astype("float64") if metric in df.columns else pd.Series(np.nan, df.index)
+    v = (
+        pd.to_numeric(df[metric], errors="coerce").astype("float64").to_numpy()
+        if metric in df.columns
+        else np.full(len(df), np.nan)
+    )
     ok = (df["status"] == "ok").to_numpy()
-    n_failed = int((~ok).sum())
+    term = df.get(f"{metric.split('.')[0]}.termination")
+    stopped = ok & (term != "completed").to_numpy() if term is not None else np.zeros_like(ok)
     fig, ax = plt.subplots(figsize=(7.5, 5.0))
     if x is not None and y is not None and x in spec.grid and y in spec.grid:
-        _heatmap(ax, fig, df, values, ok, x, y, spec, metric)
-    elif x is not None and x in spec.grid:
-        _line(ax, df, values, ok, x, spec, metric)
+        _heatmap(ax, fig, df, spec, v, ok, stopped, x, y, metric)
     elif x is not None:
-        _scatter(ax, fig, df, values, ok, x, y, metric)
-    title = f"campaign {spec.name}: {metric}"
-    ax.set_title(f"{title}\n{len(df)} runs, {n_failed} failed (base {Path(spec.base).stem})")
+        colour = y if y is not None and x not in spec.grid else None
+        _points(ax, fig, df, spec, v, ok, stopped, x, colour, metric)
+    ax.set_title(
+        f"campaign {spec.name}: {metric}\n{len(df)} runs: {int((~ok).sum())} failed, "
+        f"{int(stopped.sum())} stopped early (base {Path(spec.base).stem})"
+    )
     fig.tight_layout()
     target = Path(path)
     write_atomic(target, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
@@ -1163,95 +1171,108 @@ def plot_campaign(df: pd.DataFrame, spec: CampaignSpec, path: str | Path) -> Pat
     return target
 
 
-def _levels(values: list[Any]) -> tuple[list[Any], list[str]]:
-    labels = [v if isinstance(v, str) else json.dumps(v) for v in values]
-    return values, labels
-
-
-def _positions(series: pd.Series, levels: list[Any]) -> np.ndarray:
-    keys = [json.dumps(v) for v in levels]
-    return np.array([keys.index(json.dumps(v)) for v in series])
-
-
-def _numeric(values: list[Any]) -> bool:
+def _numeric(values: Sequence[Any]) -> bool:
     return all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
 
 
-def _heatmap(ax, fig, df, values, ok, x, y, spec, metric) -> None:  # noqa: ANN001
-    xs, xl = _levels(spec.grid[x])
-    ys, yl = _levels(spec.grid[y])
-    ix, iy = _positions(df[x], xs), _positions(df[y], ys)
-    grid = np.full((len(ys), len(xs)), np.nan)
-    fails = np.zeros((len(ys), len(xs)), dtype=int)
+def _axis(column: pd.Series, levels: list[Any] | None) -> tuple[np.ndarray, list[str] | None]:
+    """Positions of a parameter's values; tick labels when they are not numbers."""
+    values = list(column)
+    if _numeric(values):
+        return np.array(values, dtype=float), None
+    keys = [json.dumps(v) for v in (levels if levels is not None else values)]
+    order = list(dict.fromkeys(keys if levels is not None else sorted(keys)))
+    labels = [json.loads(k) if isinstance(json.loads(k), str) else k for k in order]
+    return np.array([order.index(json.dumps(v)) for v in values], dtype=float), labels
+
+
+def _heatmap(ax, fig, df, spec, v, ok, stopped, x, y, metric) -> None:  # noqa: ANN001
+    """Mean of the metric per grid cell, with counts of failed and stopped runs."""
+    xs, ys = spec.grid[x], spec.grid[y]
+    ix = np.array([[json.dumps(a) for a in xs].index(json.dumps(b)) for b in df[x]])
+    iy = np.array([[json.dumps(a) for a in ys].index(json.dumps(b)) for b in df[y]])
+    cells = np.full((len(ys), len(xs)), np.nan)
+    notes = [["" for _ in xs] for _ in ys]
     for j in range(len(ys)):
         for i in range(len(xs)):
             cell = (ix == i) & (iy == j)
-            good = cell & ok & np.isfinite(values.to_numpy())
+            good = cell & ok & np.isfinite(v)
             if good.any():
-                grid[j, i] = float(values.to_numpy()[good].mean())
-            fails[j, i] = int((cell & ~ok).sum())
-    mesh = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
-    fig.colorbar(mesh, ax=ax, label=metric + (" (mean)" if spec.random else ""))
+                cells[j, i] = float(v[good].mean())
+            extra = []
+            if (cell & ~ok).any():
+                extra.append(f"{int((cell & ~ok).sum())} failed")
+            if (cell & stopped).any():
+                extra.append(f"{int((cell & stopped).sum())} stopped")
+            value = f"{cells[j, i]:.3g}" if np.isfinite(cells[j, i]) else ""
+            notes[j][i] = "\n".join([value, *extra]).strip()
+    image = ax.imshow(cells, origin="lower", aspect="auto", cmap="viridis")
+    fig.colorbar(image, ax=ax, label=metric + (" (mean)" if spec.random else ""))
+    finite = cells[np.isfinite(cells)]
+    mid = (finite.min() + finite.max()) / 2 if finite.size else 0.0
     for j in range(len(ys)):
         for i in range(len(xs)):
-            text = f"{grid[j, i]:.3g}" if np.isfinite(grid[j, i]) else ""
-            if fails[j, i]:
-                text = (text + "\n" if text else "") + f"{fails[j, i]} failed"
-            ax.text(i, j, text, ha="center", va="center", fontsize=8, color="w")
-    ax.set_xticks(range(len(xs)), xl)
-    ax.set_yticks(range(len(ys)), yl)
+            dark = not np.isfinite(cells[j, i]) or cells[j, i] < mid
+            colour = "w" if dark and np.isfinite(cells[j, i]) else "k"
+            ax.text(i, j, notes[j][i], ha="center", va="center", fontsize=8, color=colour)
+    ax.set_xticks(range(len(xs)), [str(a) for a in xs])
+    ax.set_yticks(range(len(ys)), [str(a) for a in ys])
     ax.set_xlabel(x)
     ax.set_ylabel(y)
 
 
-def _line(ax, df, values, ok, x, spec, metric) -> None:  # noqa: ANN001
-    levels = spec.grid[x]
-    numeric = _numeric(levels)
-    xs, labels = _levels(levels)
-    pos = np.array(df[x], dtype=float) if numeric else _positions(df[x], xs).astype(float)
-    v = values.to_numpy()
-    good = ok & np.isfinite(v)
-    others = [k for k in spec.parameters if k != x]
-    ax.scatter(pos[good], v[good], s=14, color="C0", alpha=0.6, label="runs")
-    level_pos = np.array(xs, dtype=float) if numeric else np.arange(len(xs), dtype=float)
-    means = [
-        float(v[good & (pos == p)].mean()) if (good & (pos == p)).any() else np.nan
-        for p in level_pos
-    ]
-    ax.plot(level_pos, means, "-o", color="C1", label="mean" if others else metric)
-    if (~ok).any():
-        bottom = np.nanmin(v[good]) if good.any() else 0.0
-        ax.scatter(pos[~ok], np.full((~ok).sum(), bottom), marker="x", color="C3", label="failed")
-    if not numeric:
-        ax.set_xticks(range(len(xs)), labels)
-    ax.set_xlabel(x)
-    ax.set_ylabel(metric)
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
+def _points(ax, fig, df, spec, v, ok, stopped, x, colour, metric) -> None:  # noqa: ANN001
+    """Metric against one parameter: every run, the per-level mean for a grid parameter."""
+    from matplotlib.ticker import MaxNLocator
 
-
-def _scatter(ax, fig, df, values, ok, x, y, metric) -> None:  # noqa: ANN001
-    v = values.to_numpy()
-    good = ok & np.isfinite(v)
-    col = df[x]
-    numeric = _numeric(list(col))
-    levels = sorted({json.dumps(c) for c in col})
-    pos = (
-        col.to_numpy(dtype=float)
-        if numeric
-        else np.array([levels.index(json.dumps(c)) for c in col], dtype=float)
-    )
-    if y is not None and _numeric(list(df[y])):
-        sc = ax.scatter(pos[good], v[good], c=df[y].to_numpy(dtype=float)[good], s=22)
-        fig.colorbar(sc, ax=ax, label=y)
+    pos, labels = _axis(df[x], spec.grid.get(x))
+    finite = np.isfinite(v)
+    done, late = ok & ~stopped & finite, stopped & finite
+    kw: dict[str, Any] = {"s": 24}
+    if colour is not None and _numeric(list(df[colour])):
+        c = df[colour].to_numpy(dtype=float)
+        kw.update(vmin=np.nanmin(c), vmax=np.nanmax(c), cmap="viridis")
+        sc = ax.scatter(pos[done], v[done], c=c[done], label="completed", **kw)
+        if late.any():
+            ax.scatter(pos[late], v[late], c=c[late], marker="D", label="stopped early", **kw)
+        fig.colorbar(sc, ax=ax, label=colour)
+        kw = {"s": 24}
     else:
-        ax.scatter(pos[good], v[good], s=22, color="C0", label="runs")
+        ax.scatter(pos[done], v[done], color="C0", label="completed", **kw)
+        if late.any():
+            ax.scatter(
+                pos[late], v[late], facecolors="none", edgecolors="C1", label="stopped early", **kw
+            )
+    if x in spec.grid and (spec.random or len(spec.grid) > 1):
+        levels = np.unique(pos)
+        means = [
+            float(v[done & (pos == p)].mean()) if (done & (pos == p)).any() else np.nan
+            for p in levels
+        ]
+        ax.plot(levels, means, "-", color="0.3", lw=1.2, label="mean of completed runs")
+    elif x in spec.grid:
+        order = np.argsort(pos[done])
+        ax.plot(pos[done][order], v[done][order], "-", color="C0", lw=1.2)
+    bottom = float(np.nanmin(v[finite])) if finite.any() else 0.0
+    no_value = ok & ~finite
+    if no_value.any():
+        ax.scatter(
+            pos[no_value],
+            np.full(no_value.sum(), bottom),
+            marker="v",
+            color="C1",
+            label="stopped, no value",
+            **kw,
+        )
     if (~ok).any():
-        bottom = np.nanmin(v[good]) if good.any() else 0.0
-        ax.scatter(pos[~ok], np.full((~ok).sum(), bottom), marker="x", color="C3", label="failed")
-        ax.legend(fontsize=8)
-    if not numeric:
-        ax.set_xticks(range(len(levels)), [json.loads(s) for s in levels])
+        ax.scatter(
+            pos[~ok], np.full((~ok).sum(), bottom), marker="x", color="C3", label="failed", **kw
+        )
+    if labels is not None:
+        ax.set_xticks(range(len(labels)), labels)
+    elif all(float(p).is_integer() for p in pos):
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel(x)
     ax.set_ylabel(metric)
     ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
