@@ -31,12 +31,17 @@ from aftc_jsb.trim import TrimPoint, trim
 
 # Behaviour policy during data collection: a mild LQR on the Jacobian keeps the near-zero
 # height mode and the phugoid bounded; off-policy learning allows any behaviour policy.
-BEHAVIOUR_Q = 0.01
+BEHAVIOUR_Q = 1.0
 BEHAVIOUR_R = 10.0
 # Exploration for identification and learning: strong enough at low frequency to excite the
-# phugoid and height modes, inside the envelope (peaks: de 1 deg, dc 2 deg, dp 8 %).
+# phugoid and height modes, inside the envelope (peaks: de 1 deg, dc 2 deg, dp 8 %); random
+# phases spread the low tones over the whole descent (a Schroeder sweep bunches them).
 EXCITATION_AMPLITUDE = {"de": 1.0, "dc": 2.0, "dp": 8.0}
-EXCITATION_BAND_HZ = (0.01, 1.0)
+EXCITATION_BAND_HZ = (0.01, 2.0)
+# Learner settings measured best on cvf streams (benchmarks/bench_learning_6dof.py): a smooth
+# window with trapezoid quadrature over 0.4 s intervals (1.2 % gain error for R = I and for
+# R = 0.01 I, against 5.8 % and 10.4 % with the box window and automatic intervals).
+LEARNER = {"window": "smooth", "quadrature": "trapezoid", "interval_frames": 48}
 STEP_S = 12.0
 
 
@@ -54,7 +59,7 @@ class IdentifyResult:
 
 
 def behaviour_gain(model: LinearModel) -> np.ndarray:
-    """The data-collection feedback: a mild LQR (Q = 0.01 I, R = 10 I) on the Jacobian."""
+    """The data-collection feedback: a mild LQR (Q = I, R = 10 I) on the Jacobian."""
     A, Bm = model.a, model.b
     n, m = Bm.shape
     P = sla.solve_continuous_are(A, Bm, BEHAVIOUR_Q * np.eye(n), BEHAVIOUR_R * np.eye(m))
@@ -66,7 +71,7 @@ def trim_and_identify(
     speed_kt: float | None = None,
     gamma_deg: float | None = None,
     altitude_ft: float | None = None,
-    duration_s: float = 180.0,
+    duration_s: float = 120.0,
     out: str | Path = "data/cvf",
     seed: int = 0,
 ) -> IdentifyResult:
@@ -104,9 +109,9 @@ def trim_and_identify(
 def approach_excitation(
     inputs: list[str] | tuple[str, ...], duration_s: float, seed: int, dt: float
 ) -> ExcitationSpec:
-    """Schroeder multisine per input over 0.01-1 Hz with the amplitudes above."""
+    """Random-phase multisine per input over 0.01-2 Hz with the amplitudes above (seeded)."""
     amp = tuple(EXCITATION_AMPLITUDE[name] for name in inputs)
-    signal = MultisineSpec(amplitude=amp, band_hz=EXCITATION_BAND_HZ, seed=seed)
+    signal = MultisineSpec(amplitude=amp, band_hz=EXCITATION_BAND_HZ, phases="random", seed=seed)
     return ExcitationSpec(signal, duration_s=duration_s, dt=dt, input_names=tuple(inputs))
 
 
@@ -204,6 +209,7 @@ def learn_gain(
         t,
         X,
         U,
+        **LEARNER,
         state_names=meta["state_names"],
         input_names=meta["input_names"],
         units=meta["units"],
