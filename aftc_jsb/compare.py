@@ -7,8 +7,8 @@ state the relative divergence ``max_t |x_6dof - x_lin| / max_t |x_6dof|`` over t
 plants flew, and the first time the running divergence ``|x_6dof(t) - x_lin(t)| / max|x_6dof|``
 exceeds the threshold (10 %). Across scales it builds a validity table (CSV, Parquet, and a
 Markdown table in ``report.md``), a log-log plot of divergence against the x(0) scale and the
-linear model's validity envelope: the largest swept scale at which every state stays within
-the threshold.
+linear model's validity envelope: the largest swept scale a such that at a and at every
+smaller swept scale every state stays within the threshold.
 
 A drift baseline (the same run from x(0) = 0) is run for every model and fault setting: the
 6-DOF does not stay at x = 0 from x(0) = 0 (see below), the linear plant does (unless a
@@ -23,8 +23,8 @@ Fault severity scaling by a factor ``f`` (``fault_scales``), per fault kind:
   leaves it an outage;
 - ``stuck``: the actuator stays stuck (rho = 0, sigma = 1); its stuck offset from trim scales
   (``value``, ``rate``, ``amplitude`` and table ``values`` times ``f``);
-- ``hardover``, ``float``, ``rate_limit``, ``position_limit``: unchanged (binary JSBSim
-  malfunctions or limits; the linear reference does not model them at all).
+- ``hardover``, ``float``, ``rate_limit``, ``position_limit``: unchanged (a malfunction or a
+  limit has no severity factor here).
 
 Unmodelled dynamics that explain the divergence that remains at small amplitude (it does not
 shrink with the amplitude, so relative to a small response it dominates):
@@ -66,12 +66,12 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.ticker import NullFormatter  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
+from matplotlib.ticker import NullFormatter  # noqa: E402
 
 from aftc_jsb.atomic import write_atomic, write_json_atomic, write_text_atomic  # noqa: E402
-from aftc_jsb.bundle import ModelBundle  # noqa: E402
+from aftc_jsb.bundle import IDENTIFIED_FILE, JACOBIAN_FILE, ModelBundle  # noqa: E402
 from aftc_jsb.coords import STATE_LABELS, STATE_NAMES, STATE_UNITS  # noqa: E402
 from aftc_jsb.errors import AftcError  # noqa: E402
 from aftc_jsb.figures import STYLE  # noqa: E402
@@ -221,9 +221,20 @@ def _parse(raw: dict[str, Any], path: Path) -> Scenario:
 # --------------------------------------------------------------------------- variants
 
 
-def scale_fault(raw_fault: Mapping[str, Any], f: float) -> dict[str, Any] | None:
-    """One fault table with its severity scaled by ``f`` (module docstring); None: no fault."""
+def scale_fault(raw_fault: Mapping[str, Any], f: float) -> dict[str, Any]:
+    """A copy of one ``[[faults]]`` table with its severity scaled by ``f`` (module docstring).
+
+    Tables that are not a well-formed loss, outage or stuck fault come back unchanged (the
+    scenario parser reports what is wrong with them).
+    """
     fault = copy.deepcopy(dict(raw_fault))
+    try:
+        return _scaled(fault, float(f))
+    except (TypeError, ValueError):
+        return copy.deepcopy(dict(raw_fault))
+
+
+def _scaled(fault: dict[str, Any], f: float) -> dict[str, Any]:
     kind = fault.get("kind")
     if kind == "loss":
         lost = f * (1.0 - float(fault.get("rho", 1.0)))
@@ -448,7 +459,7 @@ def figure_trajectories(result: RunResult, title: str, path: Path) -> Path:
     axes[0].legend(loc="best", fontsize=7)
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.1, right=0.97, top=0.94, bottom=0.05, hspace=0.45)
     return _save(fig, path)
 
 
@@ -475,7 +486,7 @@ def figure_divergence(measure: Mapping[str, Any], threshold: float, title: str, 
                 ax.axvline(first[i], color="C3", lw=0.8, ls=ls)
         ax.axhline(threshold, color="C3", lw=0.8, alpha=0.6)
         ax.set_ylabel(f"{name}", fontsize=8)
-        ax.grid(alpha=0.3, which="both")
+        ax.grid(alpha=0.3)
         ax.tick_params(labelsize=7)
         ax.legend(loc="lower right", fontsize=7)
     axes[0].set_title(
@@ -484,7 +495,7 @@ def figure_divergence(measure: Mapping[str, Any], threshold: float, title: str, 
     )
     axes[-1].set_xlabel("t [s] (frames both plants flew)")
     fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.1, right=0.97, top=0.92, bottom=0.05, hspace=0.45)
     return _save(fig, path)
 
 
@@ -739,20 +750,33 @@ def _rel(p: Path | None, out: Path) -> str:
         return p.as_posix()
 
 
+def validity_envelope(scales: Sequence[float], within: Sequence[bool]) -> float | None:
+    """The largest scale a such that every swept scale <= a passes (None: the smallest fails).
+
+    Scales that pass above a failing one are not in the envelope (the report lists them).
+    """
+    best = None
+    for a, ok in sorted(zip(scales, within, strict=True)):
+        if not ok:
+            break
+        best = float(a)
+    return best
+
+
+def _setting_rows(table: pd.DataFrame, model: str, label: str) -> pd.DataFrame:
+    sel = (table["model"] == model) & (table["faults"] == label) & ~table["baseline"]
+    return table[sel].sort_values("scale")
+
+
 def _envelopes(
     table: pd.DataFrame, models: Sequence[str], settings: Sequence[float | None], column: str
 ) -> dict[tuple[str, str], float | None]:
+    """Validity envelope (every state within the threshold) per (model, fault setting)."""
     env: dict[tuple[str, str], float | None] = {}
     for model in models:
         for fs in settings:
-            label = _fault_label(fs)
-            sel = (
-                (table["model"] == model)
-                & (table["faults"] == label)
-                & ~table["baseline"]
-                & table[column]
-            )
-            env[(model, label)] = float(table.loc[sel, "scale"].max()) if sel.any() else None
+            rows = _setting_rows(table, model, _fault_label(fs))
+            env[(model, _fault_label(fs))] = validity_envelope(rows["scale"], rows[column])
     return env
 
 
@@ -763,16 +787,17 @@ def _state_envelopes(
     prefix: str,
     threshold: float,
 ) -> dict[tuple[str, str], dict[str, float | None]]:
-    """Per state: the largest swept scale at which that state alone stays within threshold."""
+    """Per state: the validity envelope of that state alone."""
     env: dict[tuple[str, str], dict[str, float | None]] = {}
     for model in models:
         for fs in settings:
-            label = _fault_label(fs)
-            sub = table[(table["model"] == model) & (table["faults"] == label) & ~table["baseline"]]
-            env[(model, label)] = {}
-            for s in STATE_NAMES:
-                ok = sub[f"{prefix}{s}"].to_numpy(float) <= threshold
-                env[(model, label)][s] = float(sub["scale"][ok].max()) if ok.any() else None
+            rows = _setting_rows(table, model, _fault_label(fs))
+            env[(model, _fault_label(fs))] = {
+                s: validity_envelope(
+                    rows["scale"], rows[f"{prefix}{s}"].to_numpy(float) <= threshold
+                )
+                for s in STATE_NAMES
+            }
     return env
 
 
@@ -790,8 +815,9 @@ def _envelopes_json(
         "threshold": threshold,
         "scales": list(scales),
         "definition": (
-            "largest swept x(0) scale at which max_t|x_6dof - x_lin| / max_t|x_6dof| <= "
-            "threshold on every state (null: none)"
+            "largest swept x(0) scale a such that at a and at every smaller swept scale "
+            "max_t|x_6dof - x_lin| / max_t|x_6dof| <= threshold on every state (null: the "
+            "smallest swept scale already fails)"
         ),
         "envelopes": [
             {
@@ -915,7 +941,8 @@ def _report(
     )
     for model in models:
         lm = bundle.linear_model(model)
-        L.append(f"- Linear model `{model}`: {lm.method}.\n")
+        file = bundle.directory / (JACOBIAN_FILE if model == "jacobian" else IDENTIFIED_FILE)
+        L.append(f"- Linear model `{model}`: {lm.method} (`{file}`).\n")
     L.append(
         "- Both plants run side by side from the same x(0), with the same law settings, fault "
         "schedule and matched disturbance (runner both-plant mode).\n"
@@ -923,8 +950,9 @@ def _report(
         f"plants flew; first crossing: the first time |x_6dof(t) - x_lin(t)| / max|x_6dof| "
         f"exceeds {thr}. Drift removed: the same with x_6dof(a) - x_6dof(0) against "
         "x_lin(a) - x_lin(0), the x(0) = 0 run of the same setting subtracted.\n"
-        f"- Validity envelope: the largest swept scale a at which every state stays within "
-        f"{thr}.\n"
+        f"- Validity envelope: the largest swept scale a such that at a and at every smaller "
+        f"swept scale every state stays within {thr} (none: the smallest scale already fails; "
+        "scales that pass above a failing one are listed but not in the envelope).\n"
     )
     if fscales:
         L.append(
@@ -932,7 +960,7 @@ def _report(
             "outage -> loss with rho = 1 - f for f < 1; stuck offsets (value, rate, amplitude, "
             "table values) times f; hardover, float, rate and position limits unchanged.\n"
         )
-    L.append("\n## Validity envelope\n\n")
+    L.append("\n## Validity envelope of the linear model\n\n")
     rows = []
     for (model, faults), value in env.items():
         sub = table[(table["model"] == model) & (table["faults"] == faults) & ~table["baseline"]]
@@ -959,9 +987,7 @@ def _report(
         for label, per in (("raw", st_env), ("drift removed", st_env_r)):
             if key in per:
                 rows.append([*key, label] + [_scale_text(per[key][s]) for s in STATE_NAMES])
-    L.append(
-        f"\nPer state, the largest swept scale at which that state alone stays within {thr}:\n\n"
-    )
+    L.append(f"\nPer state, the validity envelope of that state alone ({thr}):\n\n")
     L.append(_md_table(["model", "faults", "divergence", *STATE_NAMES], rows))
     for prefix, title in (("div_", "raw"), ("divr_", "drift removed")):
         sub = table[~table["baseline"]]
