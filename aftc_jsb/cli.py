@@ -193,6 +193,59 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
     return 0
 
 
+def _numbers(text: str, name: str) -> list[float]:
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise AftcError(f"{name} must be comma-separated numbers, got {text!r}") from None
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    """Sweep x(0) (and fault severity) on both plants; validity table and report.md."""
+    from aftc_jsb.compare import compare
+
+    result = compare(
+        args.scenario,
+        scales=_numbers(args.scale, "--scale"),
+        fault_scales=None
+        if args.fault_scale is None
+        else _numbers(args.fault_scale, "--fault-scale"),
+        out=args.out,
+        plant_models=args.model,
+        with_and_without_faults=not args.faults_only,
+        overrides=None if args.duration is None else {"duration_s": args.duration},
+        drift_baseline=not args.no_drift_baseline,
+        threshold=args.threshold,
+        figures=not args.no_figures,
+    )
+    for (model, faults), env in result.envelopes.items():
+        env_r = result.envelopes_drift_removed.get((model, faults))
+        print(
+            f"{model:10s} {faults:12s} validity envelope (largest x(0) scale within "
+            f"{100 * result.threshold:g} % on every state): raw {env or 'none'}, "
+            f"drift removed {env_r or 'none'}"
+        )
+    print(f"report: {result.paths['report']}")
+    return 0
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    """Expand a campaign spec into runs, execute them in parallel, collect one table."""
+    from aftc_jsb.campaign import run_campaign
+
+    table = run_campaign(
+        args.spec,
+        args.out,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        progress=not args.quiet,
+        save_logs=args.save_logs,
+    )
+    failed = int((table["status"] != "ok").sum()) if "status" in table else 0
+    print(f"{len(table)} runs, {failed} failed; wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(prog="aftc-jsb", description=__doc__)
@@ -235,6 +288,28 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--bundle", help="where the model bundle goes (default OUT/bundle)")
     p.add_argument("--no-run", action="store_true", help="build the bundle only")
     p.set_defaults(func=cmd_pipeline)
+
+    p = sub.add_parser("compare", help="linear vs 6-DOF over x(0) scales: validity report")
+    p.add_argument("scenario", help="shipped scenario name or TOML path")
+    p.add_argument("--scale", default="0.25,0.5,1,2,4", help="x(0) scales a (x0 -> a x0)")
+    p.add_argument("--fault-scale", default=None, help="fault severity factors (default: as is)")
+    p.add_argument("--model", default="identified", choices=("identified", "jacobian", "both"))
+    p.add_argument("--faults-only", action="store_true", help="skip the runs without faults")
+    p.add_argument("--duration", type=float, default=None, help="override duration_s, s")
+    p.add_argument("--threshold", type=float, default=0.10, help="validity threshold")
+    p.add_argument("--no-drift-baseline", action="store_true", help="skip the x(0) = 0 runs")
+    p.add_argument("--no-figures", action="store_true", help="tables and report only")
+    p.add_argument("--out", required=True, help="output folder")
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("campaign", help="fault campaign over a grid or random sample")
+    p.add_argument("spec", help="campaign spec TOML (e.g. data/campaigns/loss-severity.toml)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:port)")
+    p.add_argument("--save-logs", action="store_true", help="also keep every run's outputs")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.set_defaults(func=cmd_campaign)
 
     p = sub.add_parser("check", help="validate a scenario file and print it resolved")
     p.add_argument("scenario", help="shipped scenario name (e.g. paper-fig) or TOML path")
