@@ -5,6 +5,7 @@ Layout::
     trim_point.json                 the glide-slope trim (restores the 6-DOF exactly)
     linear_model_jacobian.json      central-difference Jacobian (paper coordinates)
     linear_model_identified.json    least-squares model from the logged streams
+    linear_model.json               both of them, as {"jacobian": ..., "identified": ...}
     streams/streams.parquet (+ .json)   the logged input/state streams
     gains/K_t_Q<q>_R<r>.json        learned K_t for each (Q, R)
 """
@@ -26,6 +27,7 @@ from aftc_jsb.trim import TrimPoint
 TRIM_FILE = "trim_point.json"
 JACOBIAN_FILE = "linear_model_jacobian.json"
 IDENTIFIED_FILE = "linear_model_identified.json"
+BOTH_MODELS_FILE = "linear_model.json"
 STREAMS_DIR = "streams"
 GAINS_DIR = "gains"
 

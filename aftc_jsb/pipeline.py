@@ -98,6 +98,9 @@ def trim_and_identify(
     ident = identified_model(fit, point, streams)
     jac.save_json(out / bnd.JACOBIAN_FILE)
     ident.save_json(out / bnd.IDENTIFIED_FILE)
+    write_json_atomic(
+        out / bnd.BOTH_MODELS_FILE, {"jacobian": jac.to_dict(), "identified": ident.to_dict()}
+    )
     comparison = compare_eigenvalues(jac.a, ident.a)
     write_json_atomic(
         out / "identification.json", _identification_report(jac, ident, fit, comparison)
