@@ -216,12 +216,13 @@ def six_state(raw, C, tx, tu, S, m) -> int:  # noqa: ANN001
 
 @njit(cache=True)
 def six_command(k, kind, M_tab, seg, gam, lp, F, C, S, cmd) -> None:  # noqa: ANN001
-    """The law on the 6-DOF and the command values' deviation part (property units).
+    """The law on the 6-DOF: ``cmd`` (2m) gets the command values' deviation part and the
+    disturbance property values (property units).
 
     On the command path (no FCS fault layer) eq. 17 and the disturbance are applied here;
     otherwise the FCS applies them and the command is the law's u.
     """
-    m = cmd.shape[0]
+    m = cmd.shape[0] // 2
     _control(kind, M_tab[seg[k]], gam[k], lp[0], S, m)
     base = C_INPUTS
     if C[C_PATH] > 0.0:
@@ -232,12 +233,14 @@ def six_command(k, kind, M_tab, seg, gam, lp, F, C, S, cmd) -> None:  # noqa: AN
     ou = S.shape[0] - m
     for j in range(m):
         cmd[j] = (S[N_STATES + m + j] + S[ou + j]) * C[base + j]
+        # the matched disturbance for the FCS fault layer, in position-property units
+        cmd[m + j] = (S[N_STATES + 2 * m + j] + F[3, k, j]) / C[base + m + j]
 
 
 @njit(cache=True)
 def six_step(k, kind, M_tab, seg, gam, lp, F, C, raw, tx, tu, S, cmd) -> int:  # noqa: ANN001
     """six_state and, inside the envelope, six_command (when G(x) is not needed in between)."""
-    m = cmd.shape[0]
+    m = cmd.shape[0] // 2
     code = six_state(raw, C, tx, tu, S, m)
     if code == 0:
         six_command(k, kind, M_tab, seg, gam, lp, F, C, S, cmd)
@@ -248,9 +251,9 @@ def six_step(k, kind, M_tab, seg, gam, lp, F, C, raw, tx, tu, S, cmd) -> int:  #
 def six_after(k, kind, gam, lp, F, C, pos, S, L) -> None:  # noqa: ANN001
     """After JSBSim's step: log the frame (applied u from the local trim) and advance.
 
-    ``pos``: the position properties' values, then saturation flags.
+    ``pos``: the position properties' values.
     """
-    m = pos.shape[0] // 2
+    m = pos.shape[0]
     _log_common(k, F, S, L, m)
     ou = S.shape[0] - m
     base = C_INPUTS
@@ -258,12 +261,12 @@ def six_after(k, kind, gam, lp, F, C, pos, S, L) -> None:  # noqa: ANN001
         p = pos[j]
         L[k, N_STATES + m + j] = p * C[base + m + j] - C[base + 2 * m + j] - S[ou + j]
         L[k, N_STATES + 3 * m + 3 + j] = p
-        L[k, N_STATES + 3 * m + 3 + m + j] = pos[m + j]
     _advance(kind, lp[1], lp[2], lp[3], gam[k], lp[4], S, m)
 
 
 def warm_up(m: int = 3) -> None:
     """Compile (or load from numba's cache) every kernel once, outside any timed loop."""
+    warm_up_frame(m)
     n = N_STATES
     M_tab, seg, gam = np.zeros((1, 2 * m, n)), np.zeros(1, dtype=np.int64), np.full(1, 0.02)
     lp = np.array([1.0, 1.0, 1.0, 1e9, 0.01])
@@ -271,6 +274,7 @@ def warm_up(m: int = 3) -> None:
     F[0] = 1.0
     F[4], F[5], F[6] = -np.inf, np.inf, np.inf
     C = np.zeros(C_INPUTS + 4 * m)
+    C[C_INPUTS : C_INPUTS + 2 * m] = 1.0  # command and position scales
     S = np.zeros(work_size(m))
     L6, Ll = np.zeros((1, log_columns(m, True))), np.zeros((1, log_columns(m, False)))
     for kind in (LAW_NONE, LAW_LQR, LAW_ADAPTIVE):
@@ -302,39 +306,236 @@ def warm_up(m: int = 3) -> None:
             np.zeros((2, n)),
             np.zeros((2, m)),
             S,
-            np.zeros(m),
+            np.zeros(2 * m),
         )
-        six_after(0, kind, gam, lp, F, C, np.zeros(2 * m), S, L6)
+        six_after(0, kind, gam, lp, F, C, np.zeros(m), S, L6)
+
+
+# --- G(x) as a compiled stack program -------------------------------------------------------
+# The validated expressions of aftc_jsb.disturbances become postfix programs that the frame
+# kernels evaluate in place (no Python call per frame, no per-scenario compilation).
+OP_CONST, OP_VAR, OP_ADD, OP_SUB, OP_MUL, OP_DIV, OP_POW, OP_NEG = range(8)
+OP_FUNCS = {
+    "sin": 8,
+    "cos": 9,
+    "tan": 10,
+    "exp": 11,
+    "sqrt": 12,
+    "abs": 13,
+    "tanh": 14,
+    "atan": 15,
+    "sign": 16,
+    "min": 17,
+    "max": 18,
+}
+_BINOPS = {"Add": OP_ADD, "Sub": OP_SUB, "Mult": OP_MUL, "Div": OP_DIV, "Pow": OP_POW}
+_VARIABLES = {"x1": 0, "x2": 1, "x3": 2, "x4": 3, "x5": 4, "t": 5}
+_CONSTANTS = {"pi": math.pi, "e": math.e}
+_BINARY = {OP_ADD, OP_SUB, OP_MUL, OP_DIV, OP_POW, 17, 18}
+STACK_DEPTH = 32
+
+
+def compile_program(sources: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Postfix programs for expressions over x1..x5 and t (already validated):
+    (ops, operands, start offsets with one extra end offset)."""
+    import ast
+
+    ops: list[int] = []
+    vals: list[float] = []
+    starts = [0]
+
+    def emit(node: ast.AST) -> None:
+        if isinstance(node, ast.Constant):
+            ops.append(OP_CONST), vals.append(float(node.value))
+        elif isinstance(node, ast.Name) and node.id in _VARIABLES:
+            ops.append(OP_VAR), vals.append(float(_VARIABLES[node.id]))
+        elif isinstance(node, ast.Name):
+            ops.append(OP_CONST), vals.append(_CONSTANTS[node.id])
+        elif isinstance(node, ast.UnaryOp):
+            emit(node.operand)
+            if isinstance(node.op, ast.USub):
+                ops.append(OP_NEG), vals.append(0.0)
+        elif isinstance(node, ast.BinOp):
+            emit(node.left)
+            emit(node.right)
+            ops.append(_BINOPS[type(node.op).__name__]), vals.append(0.0)
+        elif isinstance(node, ast.Call):
+            name = node.func.id  # type: ignore[attr-defined]
+            emit(node.args[0])
+            for arg in node.args[1:]:  # min/max of several: fold pairwise
+                emit(arg)
+                ops.append(OP_FUNCS[name]), vals.append(0.0)
+            if name not in ("min", "max"):
+                ops.append(OP_FUNCS[name]), vals.append(0.0)
+        else:
+            raise ValueError(f"unsupported expression node {type(node).__name__}")
+
+    for src in sources:
+        emit(ast.parse(src, mode="eval").body)
+        starts.append(len(ops))
+        depth = peak = 0
+        for op in ops[starts[-2] :]:
+            depth += 1 if op in (OP_CONST, OP_VAR) else (-1 if op in _BINARY else 0)
+            peak = max(peak, depth)
+        if peak > STACK_DEPTH:
+            raise ValueError(f"expression {src!r} nests deeper than {STACK_DEPTH}")
+    return (
+        np.array(ops, dtype=np.int64),
+        np.array(vals, dtype=np.float64),
+        np.array(starts, dtype=np.int64),
+    )
 
 
 @njit(cache=True)
-def _sign(v: float) -> float:
-    return math.copysign(1.0, v) if v != 0.0 else 0.0
+def _run_program(ops, vals, a, b, x, t) -> float:  # noqa: ANN001
+    stack = np.empty(STACK_DEPTH)
+    sp = 0
+    for i in range(a, b):
+        op = ops[i]
+        if op == OP_CONST:
+            stack[sp] = vals[i]
+            sp += 1
+        elif op == OP_VAR:
+            v = int(vals[i])
+            stack[sp] = x[v] if v < 5 else t
+            sp += 1
+        elif op <= OP_POW:
+            sp -= 1
+            r, l_ = stack[sp], stack[sp - 1]
+            if op == OP_ADD:
+                stack[sp - 1] = l_ + r
+            elif op == OP_SUB:
+                stack[sp - 1] = l_ - r
+            elif op == OP_MUL:
+                stack[sp - 1] = l_ * r
+            elif op == OP_DIV:
+                stack[sp - 1] = l_ / r if r != 0.0 else math.copysign(math.inf, l_) * (l_ != 0)
+            else:
+                stack[sp - 1] = l_**r
+        elif op == OP_NEG:
+            stack[sp - 1] = -stack[sp - 1]
+        elif op >= 17:  # min, max
+            sp -= 1
+            r, l_ = stack[sp], stack[sp - 1]
+            stack[sp - 1] = min(l_, r) if op == 17 else max(l_, r)
+        else:
+            v = stack[sp - 1]
+            if op == 8:
+                v = math.sin(v)
+            elif op == 9:
+                v = math.cos(v)
+            elif op == 10:
+                v = math.tan(v)
+            elif op == 11:
+                v = math.exp(v)
+            elif op == 12:
+                v = math.sqrt(v) if v >= 0.0 else math.nan
+            elif op == 13:
+                v = abs(v)
+            elif op == 14:
+                v = math.tanh(v)
+            elif op == 15:
+                v = math.atan(v)
+            else:
+                v = math.copysign(1.0, v) if v != 0.0 else 0.0
+            stack[sp - 1] = v
+    return stack[0]
 
 
-_COMPILED: dict[tuple[str, ...], object] = {}
-_MATH_NAMES = ("sin", "cos", "tan", "exp", "sqrt", "tanh", "atan")
+@njit(cache=True)
+def eval_G(ops, vals, starts, x, t, out) -> None:  # noqa: ANN001
+    """out[j] = G_j(x, t) for every program j (no program: out untouched)."""
+    for j in range(starts.shape[0] - 1):
+        out[j] = _run_program(ops, vals, starts[j], starts[j + 1], x, t)
 
 
-def compile_state_expressions(sources: tuple[str, ...]):  # noqa: ANN201
-    """``f(x, t, out)`` writing out[j] = sources[j](x1..x5, t), compiled with numba.
+@njit(cache=True)
+def frame(
+    k,
+    six_on,
+    lin_on,
+    kind,
+    M_tab,
+    seg,
+    gam,
+    lp,
+    F,
+    C,
+    raw,
+    pos,
+    tx,
+    tu,
+    S6,
+    L6,
+    cmd,  # noqa: ANN001, ANN201, PLR0913
+    Phi,
+    Gamma,
+    ref,
+    F_lin,
+    Sl,
+    xn,
+    Ll,
+    g_ops,
+    g_vals,
+    g_starts,
+):
+    """Everything of frame k between JSBSim's steps, in one call: the 6-DOF's log and
+    estimates for frame k-1 (``pos`` read after the step), its state, stop check, G(x) and
+    command for frame k; the linear reference's frame k with its own G(x).
+    Returns (6-DOF stop code, max |x_lin| after the step)."""
+    m = pos.shape[0]
+    d = N_STATES + 2 * m
+    t = k * lp[4]
+    code = 0
+    big = 0.0
+    if six_on:
+        if k > 0:
+            six_after(k - 1, kind, gam, lp, F, C, pos, S6, L6)
+        code = six_state(raw, C, tx, tu, S6, m)
+        if code == 0:
+            eval_G(g_ops, g_vals, g_starts, S6, t, S6[d : d + m])
+            six_command(k, kind, M_tab, seg, gam, lp, F, C, S6, cmd)
+    if lin_on:
+        eval_G(g_ops, g_vals, g_starts, Sl, t, Sl[d : d + m])
+        big = linear_frame(k, kind, M_tab, seg, gam, lp, Phi, Gamma, ref, F_lin, Sl, xn, Ll)
+    return code, big
 
-    The sources are expressions already validated by :mod:`aftc_jsb.disturbances` (a
-    whitelist of arithmetic and math functions); they are rebuilt from their AST, not
-    pasted as text, and compiled once per distinct tuple in a process.
-    """
-    import ast
 
-    if sources in _COMPILED:
-        return _COMPILED[sources]
-    body = "\n".join(
-        f"    out[{j}] = {ast.unparse(ast.parse(src, mode='eval').body)}"
-        for j, src in enumerate(sources)
-    )
-    text = f"def f(x, t, out):\n    x1, x2, x3, x4, x5 = x[0], x[1], x[2], x[3], x[4]\n{body}\n"
-    scope = {name: getattr(math, name) for name in _MATH_NAMES}
-    scope.update({"abs": abs, "min": min, "max": max, "sign": _sign, "pi": math.pi, "e": math.e})
-    exec(compile(text, "<G(x)>", "exec"), scope)  # noqa: S102 (whitelisted expressions only)
-    fn = njit(scope["f"])
-    _COMPILED[sources] = fn
-    return fn
+def warm_up_frame(m: int = 3) -> None:
+    """Compile (or load from numba's cache) the frame kernel with the types the loop uses."""
+    n = N_STATES
+    C = np.zeros(C_INPUTS + 4 * m)
+    C[C_INPUTS : C_INPUTS + 2 * m] = 1.0
+    lp = np.array([1.0, 1.0, 1.0, 1e9, 0.01])
+    ops, vals, starts = compile_program(("0",) * m)
+    S = np.zeros(work_size(m))
+    for flag in (True, False):
+        frame(
+            1,
+            flag,
+            flag,
+            LAW_ADAPTIVE,
+            np.zeros((1, 2 * m, n)),
+            np.zeros(2, dtype=np.int64),
+            np.full(2, 0.02),
+            lp,
+            np.ones((7, 2, m)),
+            C,
+            np.zeros(7),
+            np.zeros(m),
+            np.zeros((2, n)),
+            np.zeros((2, m)),
+            S.copy(),
+            np.zeros((2, log_columns(m, True))),
+            np.zeros(2 * m),
+            np.eye(n),
+            np.zeros((n, m)),
+            np.zeros(m),
+            np.ones((7, 2, m)),
+            S.copy(),
+            np.zeros(n),
+            np.zeros((2, log_columns(m, False))),
+            ops,
+            vals,
+            starts,
+        )

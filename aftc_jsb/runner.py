@@ -173,16 +173,17 @@ class _SixDof:
         prop = self.sim.prop
         self.raw_get = [prop(p).get for p in (*STATE_PROPERTIES, "position/h-agl-ft")]
         self.wow = [prop(f"gear/unit[{i}]/WOW").get for i in range(self._n_gear())]
-        self.pos_get = [prop(p).get for p in c.position_properties] + [
-            prop(f"{ch.actuator}/saturated").get if ch.actuator else _zero for ch in profile.inputs
-        ]
-        self.cmd_set = [
+        self.pos_get = [prop(p).get for p in c.position_properties]
+        self.writes = [  # (setter, base, index into the kernel's command vector)
             (prop(p, writable=True).set, base, j)
             for j, (props, bases) in enumerate(
                 zip(c.command_properties, c.command_base, strict=True)
             )
             for p, base in zip(props, bases, strict=True)
         ]
+        if profile.fault_layer and scenario.disturbance.active:
+            self.writes += [(setter, 0.0, c.m + j) for j, (setter, _) in enumerate(self.dist_set)]
+        self.step = self.sim.step_function()
         self.alpha, self.agl = prop("aero/alpha-deg").get, prop("position/h-agl-ft").get
         self.gust = scenario.wind
         self.gust_frame = (
@@ -231,10 +232,6 @@ class _SixDof:
         if code == 10:
             return "adaptive estimates diverged"
         return self.envelope.violation(x, self.alpha(), self.agl()) or f"stop code {code}"
-
-
-def _zero() -> float:
-    return 0.0
 
 
 def _schedule_tables(schedule, input_names) -> tuple[float, np.ndarray, np.ndarray]:  # noqa: ANN001
@@ -306,11 +303,7 @@ class _Loop:
         self.log.t[:] = np.arange(self.frames) * self.dt
         self.dist = scenario.disturbance
         self.g_active = bool(self.dist.G)
-        self.g_fn = (
-            kernel.compile_state_expressions(tuple(g.source for g in self.dist.G))
-            if self.g_active
-            else None
-        )
+        self.g_prog = kernel.compile_program(tuple(g.source for g in self.dist.G))
         self.terminations = {p: "completed" for p in plants}
         self.alive = {p: True for p in plants}
         self._tabulate(scenario, gains, m)
@@ -333,9 +326,20 @@ class _Loop:
             self.S[p] = S
         self.xn = np.zeros(n)
         self.raw = np.zeros(len(self.six.raw_get)) if self.six else np.zeros(0)
-        self.pos = np.zeros(2 * m)
-        self.cmd = np.zeros(m)
-        self.g_view = {p: self.S[p][n + 2 * m : n + 3 * m] for p in plants}
+        self.pos = np.zeros(m)
+        self.cmd = np.zeros(2 * m)
+        self.layer_on = self.six is not None and not self.six.layer.on_command_path
+        self.six_on, self.lin_on = "6dof" in plants, "linear" in plants
+        self.S6 = self.S.get("6dof", np.zeros(kernel.work_size(m)))
+        self.Sl = self.S.get("linear", np.zeros(kernel.work_size(m)))
+        self.L6, self.Ll = self.log.data["6dof"], self.log.data["linear"]
+        six = self.six
+        self.C6 = six.C if six else np.ones(kernel.C_INPUTS + 4 * m)
+        self.tx = six.tx if six else np.zeros((2, n))
+        self.tu = six.tu if six else np.zeros((2, m))
+        if self.raw.size == 0:
+            self.raw = np.zeros(7)
+
         self.x_view = {p: self.S[p][:n] for p in plants}
         self.diverged_index = n + 3 * m + 2
         self.fw_on = bool(self.F[3].any())
@@ -396,18 +400,15 @@ class _Loop:
         return "FCS fault layer (before each actuator)"
 
     def run(self) -> int:
-        """Every frame until the end or until both plants stop; returns frames logged."""
-        k = 0
-        six_on = self.six is not None
-        lin_on = "linear" in self.plants
-        count = self.frames
+        """Every frame until the end or until both plants stop; returns frames logged.
+
+        Per frame: read the 6-DOF's state and positions, one compiled call (two when G(x)
+        is set, with G in between), write the commands, JSBSim's step.
+        """
+        k, count = 0, self.frames
         try:
             for k in range(self.frames):
-                if six_on and self.alive["6dof"]:
-                    self._six_frame(k)
-                if lin_on and self.alive["linear"]:
-                    self._linear_frame(k)
-                if not (self.alive.get("6dof") or self.alive.get("linear")):
+                if not self._frame(k):
                     count = k + 1
                     break
         except KeyboardInterrupt:
@@ -415,114 +416,126 @@ class _Loop:
                 if self.alive[p]:
                     self.terminations[p] = f"interrupted at t = {k * self.dt:.3f} s"
             count = k
-        self._finish()
-        return count
-
-    def _finish(self) -> None:
-        """Saturation flags of the linear plant against the 6-DOF's position limits."""
-        if self.lin_limits is not None and "linear" in self.plants:
-            n, m = len(STATE_NAMES), self.m
-            uc = self.log.data["linear"][:, n + m : n + 2 * m]
-            with np.errstate(invalid="ignore"):
-                sat = (uc < self.lin_limits[0]) | (uc > self.lin_limits[1])
-            self.log.linear_saturation = sat
-
-    def _stop(self, plant: str, reason: str, k: int) -> None:
-        self.alive[plant] = False
-        self.terminations[plant] = f"{reason} at t = {k * self.dt:.3f} s"
-
-    def _six_frame(self, k: int) -> None:
-        six, S, raw, cmd = self.six, self.S["6dof"], self.raw, self.cmd
-        for i, get in enumerate(six.raw_get):
-            raw[i] = get()
-        if raw[6] < GEAR_CHECK_AGL_FT and six.ground_contact():
-            self._stop("6dof", "ground contact (weight on wheels)", k)
-            return
-        if self.g_active:
-            code = kernel.six_state(raw, six.C, six.tx, six.tu, S, self.m)
-            if code == 0:
-                if not self._g(k, "6dof"):
-                    return
-                kernel.six_command(
-                    k, self.kind, self.M_tab, self.seg, self.gam, self.lp, self.F, six.C, S, cmd
-                )
-        else:
-            code = kernel.six_step(
-                k,
+        if self.six_on:  # the last frame's log and estimates
+            self._read_positions()
+            kernel.six_after(
+                count - 1,
                 self.kind,
-                self.M_tab,
-                self.seg,
                 self.gam,
                 self.lp,
                 self.F,
-                six.C,
-                raw,
-                six.tx,
-                six.tu,
-                S,
-                cmd,
+                self.six.C,
+                self.pos,
+                self.S["6dof"],
+                self.log.data["6dof"],
             )
-        if code:
-            self._stop("6dof", six.stop_reason(code, self.x_view["6dof"]), k)
-            return
-        if not six.layer.on_command_path:
-            self._six_fault_layer(k)
-        for setter, base, j in six.cmd_set:
-            setter(base + cmd[j])
-        if k == six.gust_frame:
-            six.sim.set_many(six.gust.gust_settings())
-        six.sim.run()
+        self._finish()
+        return count
+
+    def _read_positions(self) -> None:
         pos = self.pos
-        for j, get in enumerate(six.pos_get):
+        for j, get in enumerate(self.six.pos_get):
             pos[j] = get()
-        kernel.six_after(
-            k, self.kind, self.gam, self.lp, self.F, six.C, pos, S, self.log.data["6dof"]
-        )
 
-    def _six_fault_layer(self, k: int) -> None:
-        six = self.six
-        if self.fault_changed[k]:
-            six.layer.write(k * self.dt, self.F[0, k], self.F[1, k], self.F[2, k])
-        if k in self.malfunction_frames:
-            six.layer.switch_malfunctions(k * self.dt)
-        if self.g_active or self.fw_on:
-            g = self.g_view["6dof"]
-            for j, (setter, per_unit) in enumerate(six.dist_set):
-                setter((g[j] + self.F[3, k, j]) / per_unit)
-
-    def _g(self, k: int, plant: str) -> bool:
-        """G(x) (user expressions, Python) into the plant's d; False (plant stops) if it fails."""
-        try:
-            self.g_fn(self.x_view[plant], k * self.dt, self.g_view[plant])
-        except (ArithmeticError, ValueError) as exc:
-            self._stop(plant, f"disturbance expression failed ({exc})", k)
-            return False
-        return True
-
-    def _linear_frame(self, k: int) -> None:
-        S = self.S["linear"]
-        if S[self.diverged_index]:
-            self._stop("linear", _estimate_reason(S, self.m), k)
-            return
-        if self.g_active and not self._g(k, "linear"):
-            return
-        big = kernel.linear_frame(
+    def _frame(self, k: int) -> bool:
+        """One frame of both plants; False once neither flies."""
+        six, six_on = self.six, self.six_on
+        if six_on:
+            self.raw[:] = [get() for get in six.raw_get]
+            if k > 0:
+                self._read_positions()
+            if self.raw[6] < GEAR_CHECK_AGL_FT and six.ground_contact():
+                self._finish_six_frame_before_stop(k)
+                self._stop("6dof", "ground contact (weight on wheels)", k)
+                six_on = False
+        ops, vals, starts = self.g_prog
+        code, big = kernel.frame(
             k,
+            six_on,
+            self.lin_on,
             self.kind,
             self.M_tab,
             self.seg,
             self.gam,
             self.lp,
+            self.F,
+            self.C6,
+            self.raw,
+            self.pos,
+            self.tx,
+            self.tu,
+            self.S6,
+            self.L6,
+            self.cmd,
             self.Phi,
             self.Gamma,
             self.ref,
             self.F_lin,
-            S,
+            self.Sl,
             self.xn,
-            self.log.data["linear"],
+            self.Ll,
+            ops,
+            vals,
+            starts,
         )
-        if big > LINEAR_LIMIT:
-            self._stop("linear", "linear state diverged", k + 1)
+        if code:
+            self._stop("6dof", six.stop_reason(code, self.x_view["6dof"]), k)
+        elif six_on:
+            if self.layer_on and (self.fault_changed[k] or k in self.malfunction_frames):
+                self._six_fault_layer(k)
+            cmd = self.cmd.tolist()
+            for setter, base, j in six.writes:
+                setter(base + cmd[j])
+            if k == six.gust_frame:
+                six.sim.set_many(six.gust.gust_settings())
+            six.step()
+        if self.lin_on and (big > LINEAR_LIMIT or self.Sl[self.diverged_index]):
+            reason = "linear state diverged" if big > LINEAR_LIMIT else None
+            self._stop("linear", reason or _estimate_reason(self.Sl, self.m), k + 1)
+        return self.six_on or self.lin_on
+
+    def _finish_six_frame_before_stop(self, k: int) -> None:
+        """Log frame k-1 of the 6-DOF (its step ran) when it stops before frame k's kernel."""
+        if k > 0:
+            kernel.six_after(
+                k - 1, self.kind, self.gam, self.lp, self.F, self.six.C, self.pos, self.S6, self.L6
+            )
+
+    def _finish(self) -> None:
+        """Saturation flags after the loop, from the logs: on the 6-DOF an actuator output at
+        its position limit (nominal or fault-reduced; JSBSim's ``saturated``), on the linear
+        plant a u_c beyond the 6-DOF's limits."""
+        if self.lin_limits is None:
+            return
+        n, m = len(STATE_NAMES), self.m
+        lo = np.maximum(self.lin_limits[0], self.F_lin[4])  # (frames, m): nominal or reduced
+        hi = np.minimum(self.lin_limits[1], self.F_lin[5])
+        with np.errstate(invalid="ignore"):
+            if "linear" in self.plants:
+                uc = self.log.data["linear"][:, n + m : n + 2 * m]
+                self.log.linear_saturation = (uc < lo) | (uc > hi)
+            if self.six is not None:
+                L = self.log.data["6dof"]
+                applied = L[:, n + 3 * m + 3 : n + 3 * m + 3 + m] * self.six.C[
+                    kernel.C_INPUTS + m : kernel.C_INPUTS + 2 * m
+                ] - np.array(self.six.coords.position_trim)
+                tol = 1e-6
+                sat = (applied <= lo + tol) | (applied >= hi - tol)
+                L[:, n + 3 * m + 3 + m :] = np.where(np.isnan(applied), np.nan, sat)
+
+    def _stop(self, plant: str, reason: str, k: int) -> None:
+        self.alive[plant] = False
+        self.six_on = self.alive.get("6dof", False)
+        self.lin_on = self.alive.get("linear", False)
+        self.terminations[plant] = f"{reason} at t = {k * self.dt:.3f} s"
+
+    def _six_fault_layer(self, k: int) -> None:
+        """eq. 17 parameters and JSBSim malfunctions into the FCS, on the frames they change."""
+        six = self.six
+        if self.fault_changed[k]:
+            six.layer.write(k * self.dt, self.F[0, k], self.F[1, k], self.F[2, k])
+        if k in self.malfunction_frames:
+            six.layer.switch_malfunctions(k * self.dt)
 
 
 def _estimate_reason(S: np.ndarray, m: int) -> str:

@@ -363,6 +363,10 @@ class Simulation:
         """Advance one frame; False when JSBSim stops."""
         return bool(self._fdm.run())
 
+    def step_function(self) -> Any:
+        """JSBSim's own per-frame ``run`` (no wrapper), for the closed loop's hot path."""
+        return self._fdm.run
+
     def run_ic(self) -> None:
         """Apply the ``ic/*`` properties and the landing configuration."""
         self.set_many(self.profile.configuration)

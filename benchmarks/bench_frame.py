@@ -3,7 +3,8 @@
 Prints: bare ``fdm.run()`` per frame, the closed-loop frame (read x, law, faults, linear
 reference, log into preallocated arrays, write commands, ``fdm.run()``) per frame and their
 ratio, for the 6-DOF alone and both plants; and a 60 s ``paper-fig`` run's wall time.
-Each figure is the best of several repeats (the machine may be shared).
+Each figure is the best of several repeats, in CPU time of this process (time.process_time),
+with bare and closed-loop repeats interleaved so that both see the same machine load.
 
     python benchmarks/bench_frame.py [--scenario paper-fig-slow] [--repeats 5]
 """
@@ -21,57 +22,72 @@ from aftc_jsb.streams import Envelope
 from aftc_jsb.trim import restore
 
 
-def bare_frame(bundle: ModelBundle, frames: int, repeats: int) -> float:
-    """Best per-frame time of bare fdm.run() from the trim point (s)."""
-    best = float("inf")
-    for _ in range(repeats):
-        sim = restore(bundle.trim_point)
-        fdm_run = sim._fdm.run  # the adapter's JSBSim object: bare run(), no Python around it
-        start = time.perf_counter()
-        for _ in range(frames):
-            fdm_run()
-        best = min(best, (time.perf_counter() - start) / frames)
-    return best
+def bare_frame(bundle: ModelBundle, frames: int) -> float:
+    """Per-frame CPU time of bare fdm.run() from the trim point (s)."""
+    sim = restore(bundle.trim_point)
+    fdm_run = sim.step_function()  # JSBSim's own run(), no Python around it
+    start = time.process_time()
+    for _ in range(frames):
+        fdm_run()
+    return (time.process_time() - start) / frames
 
 
-def loop_frame(scenario, bundle, plants, repeats: int) -> tuple[float, int]:  # noqa: ANN001
-    """Best per-frame time of the closed loop (set-up excluded) and the frames run."""
+def loop_frame(scenario, bundle, plants) -> tuple[float, int]:  # noqa: ANN001
+    """Per-frame CPU time of the closed loop (set-up excluded) and the frames run."""
     model = bundle.linear_model(scenario.linear_model)
     gains = resolve_gains(scenario, bundle) if scenario.law.kind != "none" else None
-    best, count = float("inf"), 0
+    loop = _Loop(
+        scenario, bundle.trim_point, model, gains, plants, Envelope(), len(scenario.input_names)
+    )
+    start = time.process_time()
+    count = loop.run()
+    return (time.process_time() - start) / max(count, 1), count
+
+
+def side_by_side(scenario, bundle, plants, repeats: int) -> tuple[float, float, int]:  # noqa: ANN001
+    """Best bare and best closed-loop per-frame times over interleaved repeats."""
+    frames = int(round(scenario.duration_s / bundle.trim_point.dt))
+    bare, loop, count = float("inf"), float("inf"), 0
     for _ in range(repeats):
-        loop = _Loop(scenario, bundle.trim_point, model, gains, plants, Envelope(),
-                     len(scenario.input_names))
-        start = time.perf_counter()
-        count = loop.run()
-        best = min(best, (time.perf_counter() - start) / max(count, 1))
-    return best, count
+        bare = min(bare, bare_frame(bundle, frames))
+        t, count = loop_frame(scenario, bundle, plants)
+        loop = min(loop, t)
+    return bare, loop, count
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--scenario", default="paper-fig-slow")
+    parser.add_argument(
+        "--scenario",
+        default="paper-fig-slow",
+        help="paper-fig-slow has G(x), faults and the R switch",
+    )
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     bundle = ModelBundle.open("data/cvf")
     scenario = load_scenario(args.scenario)
-    print(f"machine: {platform.processor() or platform.machine()}, "
-          f"python {platform.python_version()}; scenario {scenario.name}")
-    frames = int(round(scenario.duration_s / bundle.trim_point.dt))
-    bare = bare_frame(bundle, frames, args.repeats)
-    print(f"bare fdm.run():              {bare * 1e6:7.2f} us/frame")
+    print(
+        f"machine: {platform.processor() or platform.machine()}, "
+        f"python {platform.python_version()}; scenario {scenario.name}"
+    )
     for plants in (("6dof",), ("6dof", "linear")):
-        t, count = loop_frame(scenario, bundle, plants, args.repeats)
-        print(f"closed loop {'+'.join(plants):12s}:   {t * 1e6:7.2f} us/frame "
-              f"({count} frames)   ratio {t / bare:5.2f}")
+        bare, t, count = side_by_side(scenario, bundle, plants, args.repeats)
+        print(
+            f"bare fdm.run() {bare * 1e6:6.2f} us/frame | closed loop {'+'.join(plants):12s} "
+            f"{t * 1e6:6.2f} us/frame ({count} frames) | ratio {t / bare:5.2f}"
+        )
     start = time.perf_counter()
     result = run(load_scenario("paper-fig"), plant="both", bundle=bundle)
-    print(f"paper-fig run (both plants, incl. set-up): {time.perf_counter() - start:.2f} s "
-          f"wall; terminations {result.terminations}")
+    print(
+        f"paper-fig run (both plants, incl. set-up): {time.perf_counter() - start:.2f} s "
+        f"wall; terminations {result.terminations}"
+    )
     start = time.perf_counter()
     result = run(scenario, plant="both", bundle=bundle)
-    print(f"{scenario.name} 60 s run (both plants, incl. set-up): "
-          f"{time.perf_counter() - start:.2f} s wall")
+    print(
+        f"{scenario.name} 60 s run (both plants, incl. set-up): "
+        f"{time.perf_counter() - start:.2f} s wall"
+    )
 
 
 if __name__ == "__main__":
