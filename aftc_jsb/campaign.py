@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import contextlib
 import copy
+import ctypes
 import itertools
 import json
 import math
@@ -691,11 +692,65 @@ def execute_run(task: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+_BLAS_SETTERS = (
+    "openblas_set_num_threads",
+    "openblas_set_num_threads64_",
+    "scipy_openblas_set_num_threads",
+    "scipy_openblas_set_num_threads64_",
+)
+
+
+def limit_blas_threads(n: int = 1) -> list[str]:
+    """Set the thread count of every OpenBLAS loaded in this process (numpy's and scipy's own
+    copies); returns the libraries changed. Uses threadpoolctl when installed.
+
+    Needed in forked workers: the environment variables are read when OpenBLAS loads, which
+    happened in the parent. An idle OpenBLAS thread spins after each call, so with the default
+    (one thread per core) every run keeps a second core busy and workers only compete."""
+    try:
+        from threadpoolctl import threadpool_limits
+    except ImportError:
+        pass
+    else:
+        threadpool_limits(n, user_api="blas")
+        return ["threadpoolctl"]
+    try:
+        maps = Path("/proc/self/maps").read_text()
+    except OSError:
+        return []
+    libs = sorted({ln.split()[-1] for ln in maps.splitlines() if ".so" in ln and "openblas" in ln})
+    changed = []
+    for lib in libs:
+        try:
+            handle = ctypes.CDLL(lib)
+        except OSError:
+            continue
+        for symbol in _BLAS_SETTERS:
+            setter = getattr(handle, symbol, None)
+            if setter is not None:
+                setter(ctypes.c_int(n))
+                changed.append(f"{Path(lib).name}:{symbol}")
+                break
+    return changed
+
+
+def _warm_worker(*warm: Any) -> int:
+    """Pool-worker warm-up: the imports, one BLAS thread in every library now loaded, a short
+    run (:func:`warm_up`)."""
+    import aftc_jsb.runner  # noqa: F401  (loads scipy's OpenBLAS too)
+
+    with contextlib.suppress(Exception):
+        limit_blas_threads(1)
+    return warm_up(*warm)
+
+
 def _init_worker() -> None:
     """Worker start-up: leave Ctrl-C to the parent, one BLAS thread per process."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     for name in BLAS_ENV:
         os.environ.setdefault(name, "1")
+    with contextlib.suppress(Exception):
+        limit_blas_threads(1)
 
 
 def warm_up(scenario: dict[str, Any] | None = None, plant: str = "both") -> int:
@@ -897,7 +952,20 @@ def _start_pool(ctx: Any, n: int, warm: tuple[Any, ...]) -> ProcessPoolExecutor:
         import aftc_jsb.runner  # noqa: F401
     with _single_thread_blas_env():
         pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_init_worker)
-        wait([pool.submit(warm_up, *warm) for _ in range(n)])
+        try:
+            for fut in [pool.submit(_warm_worker, *warm) for _ in range(n)]:
+                fut.result()
+        except Exception as exc:  # BrokenProcessPool: the workers cannot even start
+            pool.shutdown(wait=True, cancel_futures=True)
+            hint = ""
+            if ctx.get_start_method() != "fork":
+                hint = (
+                    " (with spawn, a script must call run_campaign under if __name__ == '__main__')"
+                )
+            raise AftcError(
+                f"campaign worker processes failed to start: {type(exc).__name__}: "
+                f"{_one_line(exc)}{hint}"
+            ) from None
     return pool
 
 
@@ -952,13 +1020,18 @@ def _run_pool(
     warm = (tasks[0]["scenario"], tasks[0]["plant"]) if tasks else ()
     pending = deque(tasks)
     t0 = time.perf_counter()
+    stalls = 0
     while pending:
+        before = len(pending)
         pool = _start_pool(ctx, workers, warm)
         timing.setdefault("pool_start_s", time.perf_counter() - t0)
         try:
             lost = _drain(pool, pending, 2 * workers, on_result)
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
+        stalls = stalls + 1 if not lost and len(pending) == before else 0
+        if stalls >= 2:
+            raise AftcError("campaign worker processes keep dying before taking a run")
         for task in lost:
             single = _start_pool(ctx, 1, warm)
             try:
@@ -1069,23 +1142,22 @@ def run_campaign(
 
     timing: dict[str, float] = {}
     t0 = time.perf_counter()
-    interrupted = False
+    n = min(workers or os.cpu_count() or 1, len(tasks))
+    method = start_method or default_start_method()
+    backend = f"process pool ({n} worker{'s' if n > 1 else ''}, {method})"
     try:
         if scheduler is None:
-            n = min(workers or os.cpu_count() or 1, len(tasks))
-            method = start_method or default_start_method()
-            backend = f"process pool ({n} worker{'s' if n > 1 else ''}, {method})"
             _run_pool(tasks, n, method, on_result, timing)
         else:
             backend = _run_dask(tasks, scheduler, on_result, timing)
-    except KeyboardInterrupt:
-        interrupted = True
-        backend = "interrupted"
-        raise
-    finally:
+    except KeyboardInterrupt:  # keep what was done
         bar.close()
         df = build_table(spec, runs, results)
-        _write_outputs(spec, df, out, backend, timing, t0, plot and not interrupted)
+        _write_outputs(spec, df, out, backend + " (interrupted)", timing, t0, plot=False)
+        raise
+    bar.close()
+    df = build_table(spec, runs, results)
+    _write_outputs(spec, df, out, backend, timing, t0, plot)
     return df
 
 
@@ -1101,13 +1173,16 @@ def _write_outputs(
     from aftc_jsb.streams import package_versions
 
     t1 = time.perf_counter()
-    write_atomic(out / "summary.parquet", lambda tmp: df.to_parquet(tmp, index=False))
-    write_atomic(out / "summary.csv", lambda tmp: df.to_csv(tmp, index=False))
-    timing["write_s"] = time.perf_counter() - t1
-    if plot:
-        t2 = time.perf_counter()
-        plot_campaign(df, spec, out / "campaign.png")
-        timing["plot_s"] = time.perf_counter() - t2
+    try:
+        write_atomic(out / "summary.parquet", lambda tmp: df.to_parquet(tmp, index=False))
+        write_atomic(out / "summary.csv", lambda tmp: df.to_csv(tmp, index=False))
+        timing["write_s"] = time.perf_counter() - t1
+        if plot:
+            t2 = time.perf_counter()
+            plot_campaign(df, spec, out / "campaign.png")
+            timing["plot_s"] = time.perf_counter() - t2
+    except OSError as exc:
+        raise AftcError(f"cannot write the campaign outputs in {out}: {_one_line(exc)}") from None
     timing["total_s"] = time.perf_counter() - t0
     status = df["status"].value_counts().to_dict()
     info = {
@@ -1119,7 +1194,10 @@ def _write_outputs(
         "runs_per_s": len(df) / timing["execute_s"] if timing.get("execute_s") else None,
         "versions": package_versions(),
     }
-    write_json_atomic(out / "campaign.json", json.loads(json.dumps(info, default=str)))
+    try:
+        write_json_atomic(out / "campaign.json", json.loads(json.dumps(info, default=str)))
+    except OSError as exc:
+        raise AftcError(f"cannot write {out / 'campaign.json'}: {_one_line(exc)}") from None
 
 
 # ---------------------------------------------------------------------------------------------

@@ -309,3 +309,20 @@ def test_bad_run_arguments() -> None:
         run_campaign(parse_spec(RANDOM), "unused", workers=0)
     with pytest.raises(AftcError, match="with a Dask scheduler leave it out"):
         run_campaign(parse_spec(RANDOM), "unused", workers=2, scheduler="tcp://x:1")
+
+
+def test_blas_threads_can_be_limited_in_a_worker() -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import numpy as np, scipy.linalg\n"
+        "from aftc_jsb.campaign import limit_blas_threads\n"
+        "changed = limit_blas_threads(1)\n"
+        "a = np.random.default_rng(0).normal(size=(50, 50))\n"
+        "assert np.allclose(a @ np.linalg.inv(a), np.eye(50))\n"
+        "print(len(changed))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert int(out.stdout.strip()) >= 1  # numpy's and scipy's own OpenBLAS on this platform
