@@ -1060,8 +1060,10 @@ def _run_dask(
     if isinstance(scheduler, str):
         try:
             client = Client(scheduler, timeout="20s")
-        except (OSError, TimeoutError) as exc:
-            raise AftcError(f"cannot connect to the Dask scheduler {scheduler}: {exc}") from None
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise AftcError(
+                f"cannot connect to the Dask scheduler {scheduler}: {_one_line(exc)}"
+            ) from None
     elif isinstance(scheduler, Client):
         client = scheduler
     elif hasattr(scheduler, "scheduler_address"):
@@ -1074,7 +1076,7 @@ def _run_dask(
     label = f"dask {client.scheduler.address}"
     if tasks:
         with contextlib.suppress(Exception):
-            client.run(warm_up, tasks[0]["scenario"], tasks[0]["plant"])
+            client.run(_warm_worker, tasks[0]["scenario"], tasks[0]["plant"])
     timing["pool_start_s"] = time.perf_counter() - t0
     futures = {}
     try:

@@ -326,3 +326,29 @@ def test_blas_threads_can_be_limited_in_a_worker() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert int(out.stdout.strip()) >= 1  # numpy's and scipy's own OpenBLAS on this platform
+
+
+def _crash_on_r0001(task: dict[str, Any]) -> dict[str, Any]:
+    """execute_run, except that run r0001 kills its worker process (as a JSBSim crash would)."""
+    import os
+
+    from aftc_jsb import campaign
+
+    if task["run_id"] == "r0001":
+        os._exit(3)
+    return campaign.__dict__["_real_execute_run"](task)
+
+
+def test_a_worker_crash_fails_only_its_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import multiprocessing
+
+    from aftc_jsb import campaign
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("needs the fork start method (the patched worker function is inherited)")
+    monkeypatch.setattr(campaign, "_real_execute_run", campaign.execute_run, raising=False)
+    monkeypatch.setattr(campaign, "execute_run", _crash_on_r0001)
+    spec = parse_spec({**RANDOM, "random": {**RANDOM["random"], "n": 4}})
+    df = run_campaign(spec, tmp_path, workers=2, progress=False, plot=False, start_method="fork")
+    assert list(df["status"]) == ["ok", "failed", "ok", "ok"]
+    assert df.loc[1, "error"] == "worker process died during this run"
