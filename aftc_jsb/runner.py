@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from threadpoolctl import threadpool_limits
 
 from aftc_jsb import kernel
 from aftc_jsb.atomic import write_atomic, write_json_atomic
@@ -265,8 +266,9 @@ def run(
     gains = resolve_gains(scenario, bundle) if scenario.law.kind != "none" else None
     m = len(scenario.input_names)
     env = envelope or Envelope()
-    loop = _Loop(scenario, point, model, gains, plants, env, m)
-    count = loop.run()
+    with threadpool_limits(1, user_api="blas"):  # an idle OpenBLAS thread spins on a core
+        loop = _Loop(scenario, point, model, gains, plants, env, m)
+        count = loop.run()
     info = {
         "bundle": str(bundle.directory),
         "linear_model": model.method,

@@ -15,6 +15,8 @@ import argparse
 import platform
 import time
 
+from threadpoolctl import threadpool_limits
+
 from aftc_jsb.bundle import ModelBundle
 from aftc_jsb.runner import _Loop, resolve_gains, run
 from aftc_jsb.scenario import load_scenario
@@ -56,6 +58,7 @@ def side_by_side(scenario, bundle, plants, repeats: int) -> tuple[float, float, 
 
 
 def main() -> None:
+    threadpool_limits(1, user_api="blas")  # as run() does: no spinning OpenBLAS threads
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument(
         "--scenario",
