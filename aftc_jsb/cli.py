@@ -158,39 +158,66 @@ def _print_run(result, paths) -> None:  # noqa: ANN001
 
 
 def cmd_pipeline(args: argparse.Namespace) -> int:
-    """The main job: trim, identify, learn K_t for the scenario's R values, run, figures."""
+    """The main job: trim, identify, learn K_t for every (Q, R) the scenarios use, run them."""
     from pathlib import Path
-
-    import numpy as np
 
     from aftc_jsb.bundle import ModelBundle
     from aftc_jsb.pipeline import learn_bundle_gains, trim_and_identify
     from aftc_jsb.runner import run_and_save
     from aftc_jsb.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)
+    scenarios = [load_scenario(name) for name in (args.scenario or DEFAULT_PIPELINE_SCENARIOS)]
+    first = scenarios[0]
+    for sc in scenarios[1:]:
+        if (sc.aircraft, sc.speed_kt, sc.gamma_deg, sc.altitude_ft) != (
+            first.aircraft,
+            first.speed_kt,
+            first.gamma_deg,
+            first.altitude_ft,
+        ):
+            raise AftcError(f"scenario {sc.name} flies another trim condition than {first.name}")
     out = Path(args.out)
     bundle_dir = Path(args.bundle) if args.bundle else out / "bundle"
     res = trim_and_identify(
-        scenario.aircraft,
-        scenario.speed_kt,
-        scenario.gamma_deg,
-        scenario.altitude_ft,
+        first.aircraft,
+        first.speed_kt,
+        first.gamma_deg,
+        first.altitude_ft,
         duration_s=args.duration,
         out=bundle_dir,
-        seed=scenario.seed,
+        seed=first.seed,
     )
     _print_identification(res)
-    Rs = [np.array(scenario.law.R)] + [np.array(R) for _, R in scenario.law.R_switches]
-    for path in learn_bundle_gains(bundle_dir, np.array(scenario.law.Q), Rs):
-        print(f"learned {path}")
+    for Q, Rs in _weights(scenarios):
+        for path in learn_bundle_gains(bundle_dir, Q, Rs):
+            print(f"learned {path}")
     if args.no_run:
         return 0
-    result, paths = run_and_save(
-        scenario, out / scenario.name, plant=args.plant, bundle=ModelBundle.open(bundle_dir)
-    )
-    _print_run(result, paths)
+    bundle = ModelBundle.open(bundle_dir)
+    for sc in scenarios:
+        print(f"== {sc.name}: {sc.description}")
+        result, paths = run_and_save(sc, out / sc.name, plant=args.plant, bundle=bundle)
+        _print_run(result, paths)
     return 0
+
+
+DEFAULT_PIPELINE_SCENARIOS = ("paper-fig", "paper-fig-slow")
+
+
+def _weights(scenarios):  # noqa: ANN001, ANN202
+    """(Q, [R, ...]) for every distinct Q, with the distinct R values used with it."""
+    import numpy as np
+
+    groups: dict[bytes, tuple[np.ndarray, list[np.ndarray]]] = {}
+    for sc in scenarios:
+        if sc.law.kind == "none":
+            continue
+        Q = np.array(sc.law.Q)
+        Q_, Rs = groups.setdefault(Q.tobytes(), (Q, []))
+        for R in [np.array(sc.law.R)] + [np.array(R) for _, R in sc.law.R_switches]:
+            if not any(np.array_equal(R, r) for r in Rs):
+                Rs.append(R)
+    return list(groups.values())
 
 
 def _numbers(text: str, name: str) -> list[float]:
@@ -281,7 +308,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("pipeline", help="the whole job: trim, identify, learn, run, figures")
-    p.add_argument("--scenario", default="paper-fig", help="scenario to run (default paper-fig)")
+    p.add_argument(
+        "--scenario",
+        action="append",
+        help="scenario to run; repeat for several (default: paper-fig, paper-fig-slow)",
+    )
     p.add_argument("--duration", type=float, default=120.0, help="identification log, s")
     p.add_argument("--plant", default="both", choices=["6dof", "linear", "both"])
     p.add_argument("--out", default="out", help="output folder (default ./out)")
