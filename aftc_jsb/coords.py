@@ -16,20 +16,12 @@ from typing import Any
 import numpy as np
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.paper import STATE_LABELS, STATE_NAMES, STATE_UNITS  # noqa: F401 (re-exported)
 from aftc_jsb.sim import STATE_TO_IC, AircraftProfile, Simulation, load_profile
 from aftc_jsb.trim import TrimPoint, TrimSchedule
 
 FT_TO_M = 0.3048
 RAD_TO_DEG = 180.0 / math.pi
-STATE_NAMES: tuple[str, ...] = ("dv", "dalpha", "dq", "dtheta", "dh")
-STATE_UNITS: tuple[str, ...] = ("m/s", "deg", "deg/s", "deg", "m")
-STATE_LABELS: tuple[str, ...] = (
-    "true airspeed deviation",
-    "angle-of-attack deviation",
-    "pitch rate",
-    "pitch attitude deviation",
-    "height error from the glide path",
-)
 # JSBSim properties behind x, in the order the conversion reads them.
 STATE_PROPERTIES: tuple[str, ...] = (
     "velocities/vt-fps",

@@ -54,19 +54,11 @@ import scipy.linalg as sla
 
 from aftc_jsb.atomic import write_json_atomic
 from aftc_jsb.errors import AftcError
+from aftc_jsb.paper import INPUT_NAMES, STATE_NAMES, UNITS
 
-PAPER_STATE_NAMES: tuple[str, ...] = ("dv", "dalpha", "dq", "dtheta", "dh")
-PAPER_INPUT_NAMES: tuple[str, ...] = ("de", "dc", "dp")
-PAPER_UNITS: dict[str, str] = {
-    "dv": "m/s",
-    "dalpha": "deg",
-    "dq": "deg/s",
-    "dtheta": "deg",
-    "dh": "m",
-    "de": "deg",
-    "dc": "deg",
-    "dp": "%",
-}
+PAPER_STATE_NAMES = STATE_NAMES
+PAPER_INPUT_NAMES = INPUT_NAMES
+PAPER_UNITS = UNITS
 QUADRATURES = ("corrected", "trapezoid")
 WINDOWS = ("box", "smooth")
 MIN_INTERVALS = 60

@@ -46,16 +46,8 @@ def test_identification_writes_the_bundle_and_a_figure(identified) -> None:  # n
     ):
         assert (d / name).stat().st_size > 0, name
     model = json.loads((d / "linear_model_identified.json").read_text())
-    assert model["units"] == {
-        "dv": "m/s",
-        "dalpha": "deg",
-        "dq": "deg/s",
-        "dtheta": "deg",
-        "dh": "m",
-        "de": "deg",
-        "dc": "deg",
-        "dp": "%",
-    }
+    assert model["units"] == {"dv": "m/s", "dalpha": "deg", "dq": "deg/s", "dtheta": "deg",
+                              "dh": "m", "de": "deg", "dc": "deg", "dp": "%"}  # fmt: skip
     assert model["trim_point"]["aircraft"] == "cvf"
 
 
