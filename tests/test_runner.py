@@ -147,3 +147,30 @@ def test_compiled_loop_matches_the_reference_law_classes(bundle: ModelBundle) ->
         uc += d
         law.advance(t, x, dt)
         x = plant.Phi @ x + plant.Gamma @ uc
+
+
+def test_stock_aircraft_runs_with_faults_on_the_command_path(tmp_path) -> None:
+    """F4N (no FCS fault layer, inputs de and dp): eq. 17 is applied on the command path."""
+    from aftc_jsb.pipeline import learn_bundle_gains, trim_and_identify
+
+    trim_and_identify("F4N", 140.0, -3.5, 2500.0, duration_s=60.0, out=tmp_path)
+    learn_bundle_gains(tmp_path, 10 * np.eye(5), [np.eye(2)])
+    raw = tomllib.loads((scenarios_dir() / "lqr-baseline.toml").read_text())
+    raw["aircraft"] = {
+        "name": "F4N",
+        "speed_kt": 140.0,
+        "gamma_deg": -3.5,
+        "altitude_ft": 2500.0,
+        "models": str(tmp_path),
+    }
+    raw["law"]["R"] = 1.0
+    raw["duration_s"] = 10.0
+    raw["faults"] = [{"actuator": "de", "kind": "loss", "rho": 0.5, "onset_s": 5.0}]
+    res = run(parse_scenario(raw), plant="both", bundle=ModelBundle.open(tmp_path))
+    assert res.info["fault_injection"].startswith("command path")
+    assert set(res.terminations.values()) == {"completed"}
+    after = res.log[res.log.t >= 5.0]
+    cmd, applied = after["6dof.ucmd_de"].to_numpy(), after["6dof.u_de"].to_numpy()
+    big = np.abs(cmd) > 0.05
+    assert big.sum() > 10
+    assert np.allclose(applied[big] / cmd[big], 0.5, rtol=0.02)  # elevator has no actuator
