@@ -238,16 +238,6 @@ def six_command(k, kind, M_tab, seg, gam, lp, F, C, S, cmd) -> None:  # noqa: AN
 
 
 @njit(cache=True)
-def six_step(k, kind, M_tab, seg, gam, lp, F, C, raw, tx, tu, S, cmd) -> int:  # noqa: ANN001
-    """six_state and, inside the envelope, six_command (when G(x) is not needed in between)."""
-    m = cmd.shape[0] // 2
-    code = six_state(raw, C, tx, tu, S, m)
-    if code == 0:
-        six_command(k, kind, M_tab, seg, gam, lp, F, C, S, cmd)
-    return code
-
-
-@njit(cache=True)
 def six_after(k, kind, gam, lp, F, C, pos, S, L) -> None:  # noqa: ANN001
     """After JSBSim's step: log the frame (applied u from the local trim) and advance.
 
@@ -262,53 +252,6 @@ def six_after(k, kind, gam, lp, F, C, pos, S, L) -> None:  # noqa: ANN001
         L[k, N_STATES + m + j] = p * C[base + m + j] - C[base + 2 * m + j] - S[ou + j]
         L[k, N_STATES + 3 * m + 3 + j] = p
     _advance(kind, lp[1], lp[2], lp[3], gam[k], lp[4], S, m)
-
-
-def warm_up(m: int = 3) -> None:
-    """Compile (or load from numba's cache) every kernel once, outside any timed loop."""
-    warm_up_frame(m)
-    n = N_STATES
-    M_tab, seg, gam = np.zeros((1, 2 * m, n)), np.zeros(1, dtype=np.int64), np.full(1, 0.02)
-    lp = np.array([1.0, 1.0, 1.0, 1e9, 0.01])
-    F = np.zeros((7, 1, m))
-    F[0] = 1.0
-    F[4], F[5], F[6] = -np.inf, np.inf, np.inf
-    C = np.zeros(C_INPUTS + 4 * m)
-    C[C_INPUTS : C_INPUTS + 2 * m] = 1.0  # command and position scales
-    S = np.zeros(work_size(m))
-    L6, Ll = np.zeros((1, log_columns(m, True))), np.zeros((1, log_columns(m, False)))
-    for kind in (LAW_NONE, LAW_LQR, LAW_ADAPTIVE):
-        linear_frame(
-            0,
-            kind,
-            M_tab,
-            seg,
-            gam,
-            lp,
-            np.eye(n),
-            np.zeros((n, m)),
-            np.zeros(m),
-            F,
-            S,
-            np.zeros(n),
-            Ll,
-        )
-        six_step(
-            0,
-            kind,
-            M_tab,
-            seg,
-            gam,
-            lp,
-            F,
-            C,
-            np.zeros(10),
-            np.zeros((2, n)),
-            np.zeros((2, m)),
-            S,
-            np.zeros(2 * m),
-        )
-        six_after(0, kind, gam, lp, F, C, np.zeros(m), S, L6)
 
 
 # --- G(x) as a compiled stack program -------------------------------------------------------
@@ -335,7 +278,7 @@ _BINARY = {OP_ADD, OP_SUB, OP_MUL, OP_DIV, OP_POW, 17, 18}
 STACK_DEPTH = 32
 
 
-def compile_program(sources: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def compile_program(sources: tuple[str, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:  # noqa: E501
     """Postfix programs for expressions over x1..x5 and t (already validated):
     (ops, operands, start offsets with one extra end offset)."""
     import ast
@@ -443,99 +386,84 @@ def _run_program(ops, vals, a, b, x, t) -> float:  # noqa: ANN001
 
 
 @njit(cache=True)
-def eval_G(ops, vals, starts, x, t, out) -> None:  # noqa: ANN001
-    """out[j] = G_j(x, t) for every program j (no program: out untouched)."""
-    for j in range(starts.shape[0] - 1):
-        out[j] = _run_program(ops, vals, starts[j], starts[j + 1], x, t)
-
-
-@njit(cache=True)
-def frame(
-    k,
-    six_on,
-    lin_on,
-    kind,
-    M_tab,
-    seg,
-    gam,
-    lp,
-    F,
-    C,
-    raw,
-    pos,
-    tx,
-    tu,
-    S6,
-    L6,
-    cmd,  # noqa: ANN001, ANN201, PLR0913
-    Phi,
-    Gamma,
-    ref,
-    F_lin,
-    Sl,
-    xn,
-    Ll,
-    g_ops,
-    g_vals,
-    g_starts,
-):
+def frame(k, flags, kind, M_tab, seg, gam, FT, C, IO, TT, W, LL, PG, G):  # noqa: ANN001, ANN201
     """Everything of frame k between JSBSim's steps, in one call: the 6-DOF's log and
-    estimates for frame k-1 (``pos`` read after the step), its state, stop check, G(x) and
-    command for frame k; the linear reference's frame k with its own G(x).
-    Returns (6-DOF stop code, max |x_lin| after the step)."""
-    m = pos.shape[0]
-    d = N_STATES + 2 * m
+    estimates for frame k-1 (positions read after the step), its state, stop check, G(x)
+    and command for frame k; the linear reference's frame k with its own G(x).
+
+    Packed arguments (fewer arrays to pass from Python each frame): ``flags`` bit 0 the
+    6-DOF flies, bit 1 the linear reference; ``FT`` = [eq.-17 tables of the 6-DOF, of the
+    linear plant]; ``C`` = 6-DOF constants, then [eps, r4, r5, bound, dt] and the fault
+    reference; ``IO`` = [7 raw state values, m positions, 2m command outputs]; ``TT`` =
+    [trim-schedule x | u]; ``W`` = work vectors (row 0 6-DOF, row 1 linear, with scratch);
+    ``LL`` = logs; ``PG`` = [Phi | Gamma]; ``G`` = :func:`pack_program`.
+    Returns (6-DOF stop code, max |x_lin| after the step).
+    """
+    m = FT.shape[3]
+    n = N_STATES
+    nc = C_INPUTS + 4 * m
+    lp, ref = C[nc : nc + 5], C[nc + 5 : nc + 5 + m]
+    raw, pos, cmd = IO[:7], IO[7 : 7 + m], IO[7 + m : 7 + 3 * m]
+    size = W.shape[1] - n
+    S6, Sl, xn = W[0, :size], W[1, :size], W[1, size:]
+    d = n + 2 * m
     t = k * lp[4]
     code = 0
     big = 0.0
-    if six_on:
+    if flags & 1:
         if k > 0:
-            six_after(k - 1, kind, gam, lp, F, C, pos, S6, L6)
-        code = six_state(raw, C, tx, tu, S6, m)
+            six_after(k - 1, kind, gam, lp, FT[0], C, pos, S6, LL[0])
+        code = six_state(raw, C, TT[:, :n], TT[:, n:], S6, m)
         if code == 0:
-            eval_G(g_ops, g_vals, g_starts, S6, t, S6[d : d + m])
-            six_command(k, kind, M_tab, seg, gam, lp, F, C, S6, cmd)
-    if lin_on:
-        eval_G(g_ops, g_vals, g_starts, Sl, t, Sl[d : d + m])
-        big = linear_frame(k, kind, M_tab, seg, gam, lp, Phi, Gamma, ref, F_lin, Sl, xn, Ll)
+            eval_G_packed(G, S6, t, S6[d : d + m])
+            six_command(k, kind, M_tab, seg, gam, lp, FT[0], C, S6, cmd)
+    if flags & 2:
+        eval_G_packed(G, Sl, t, Sl[d : d + m])
+        big = linear_frame(
+            k, kind, M_tab, seg, gam, lp, PG[:, :n], PG[:, n:], ref, FT[1], Sl, xn, LL[1]
+        )
     return code, big
 
 
-def warm_up_frame(m: int = 3) -> None:
+@njit(cache=True)
+def eval_G_packed(G, x, t, out) -> None:  # noqa: ANN001
+    """out[j] = G_j(x, t) for the programs packed by :func:`pack_program`."""
+    nprog = int(G[0])
+    total = int(G[nprog + 1])
+    o = nprog + 2
+    ops = G[o : o + total].astype(np.int64)
+    vals = G[o + total : o + 2 * total]
+    for j in range(nprog):
+        out[j] = _run_program(ops, vals, int(G[1 + j]), int(G[2 + j]), x, t)
+
+
+def pack_program(sources: tuple[str, ...]) -> np.ndarray:
+    """G(x) programs in one float vector: [count, starts..., end, ops..., operands...]."""
+    ops, vals, starts = compile_program(sources)
+    return np.concatenate([[len(sources)], starts, ops, vals]).astype(np.float64)
+
+
+def warm_up(m: int = 3) -> None:
     """Compile (or load from numba's cache) the frame kernel with the types the loop uses."""
     n = N_STATES
-    C = np.zeros(C_INPUTS + 4 * m)
+    C = np.zeros(C_INPUTS + 4 * m + 5 + m)
     C[C_INPUTS : C_INPUTS + 2 * m] = 1.0
-    lp = np.array([1.0, 1.0, 1.0, 1e9, 0.01])
-    ops, vals, starts = compile_program(("0",) * m)
-    S = np.zeros(work_size(m))
-    for flag in (True, False):
+    C[C_INPUTS + 4 * m + 4] = 0.01
+    size = work_size(m)
+    for flags in (3, 1, 2):
         frame(
             1,
-            flag,
-            flag,
+            flags,
             LAW_ADAPTIVE,
             np.zeros((1, 2 * m, n)),
             np.zeros(2, dtype=np.int64),
             np.full(2, 0.02),
-            lp,
-            np.ones((7, 2, m)),
+            np.ones((2, 7, 2, m)),
             C,
-            np.zeros(7),
-            np.zeros(m),
-            np.zeros((2, n)),
-            np.zeros((2, m)),
-            S.copy(),
-            np.zeros((2, log_columns(m, True))),
-            np.zeros(2 * m),
-            np.eye(n),
-            np.zeros((n, m)),
-            np.zeros(m),
-            np.ones((7, 2, m)),
-            S.copy(),
-            np.zeros(n),
-            np.zeros((2, log_columns(m, False))),
-            ops,
-            vals,
-            starts,
+            np.zeros(7 + 3 * m),
+            np.zeros((2, n + m)),
+            np.zeros((2, size + n)),
+            np.zeros((2, 2, log_columns(m, True))),
+            np.zeros((n, n + m)),
+            pack_program(("0",) * m),
         )

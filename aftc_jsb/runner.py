@@ -97,10 +97,8 @@ class RunLog:
     def __init__(self, frames: int, n: int, m: int, input_names: tuple[str, ...]) -> None:
         self.input_names, self.m, self.frames = input_names, m, frames
         self.t = np.arange(frames) * 0.0
-        self.data = {
-            "6dof": np.full((frames, kernel.log_columns(m, True)), np.nan),
-            "linear": np.full((frames, kernel.log_columns(m, False)), np.nan),
-        }
+        self.LL = np.full((2, frames, kernel.log_columns(m, True)), np.nan)  # kernel layout
+        self.data = {"6dof": self.LL[0], "linear": self.LL[1]}
         self.faults = {k: np.full((frames, m), np.nan) for k in ("rho", "sigma", "u_d")}
         self.linear_saturation = np.zeros((frames, m), dtype=bool)
 
@@ -305,7 +303,6 @@ class _Loop:
         self.log.t[:] = np.arange(self.frames) * self.dt
         self.dist = scenario.disturbance
         self.g_active = bool(self.dist.G)
-        self.g_prog = kernel.compile_program(tuple(g.source for g in self.dist.G))
         self.terminations = {p: "completed" for p in plants}
         self.alive = {p: True for p in plants}
         self._tabulate(scenario, gains, m)
@@ -319,32 +316,48 @@ class _Loop:
         sim = self.six.sim if self.six else restore(point)
         self.lin_limits = _deviation_limits(sim, coords)
         self.F_lin = self._emulate_jsbsim_faults(sim, coords) if "linear" in plants else self.F
-        self.S = {}
-        for p in plants:
-            S = np.zeros(kernel.work_size(m))
-            S[:n] = scenario.x0
-            st = n + 3 * m
-            S[st], S[st + 1] = scenario.law.k4_hat0, scenario.law.k5_hat0
-            self.S[p] = S
-        self.xn = np.zeros(n)
-        self.raw = np.zeros(len(self.six.raw_get)) if self.six else np.zeros(0)
-        self.pos = np.zeros(m)
-        self.cmd = np.zeros(2 * m)
+
         self.layer_on = self.six is not None and not self.six.layer.on_command_path
         self.six_on, self.lin_on = "6dof" in plants, "linear" in plants
-        self.S6 = self.S.get("6dof", np.zeros(kernel.work_size(m)))
-        self.Sl = self.S.get("linear", np.zeros(kernel.work_size(m)))
-        self.L6, self.Ll = self.log.data["6dof"], self.log.data["linear"]
-        six = self.six
-        self.C6 = six.C if six else np.ones(kernel.C_INPUTS + 4 * m)
-        self.tx = six.tx if six else np.zeros((2, n))
-        self.tu = six.tu if six else np.zeros((2, m))
-        if self.raw.size == 0:
-            self.raw = np.zeros(7)
+        self._pack(scenario, m, n)
 
-        self.x_view = {p: self.S[p][:n] for p in plants}
         self.diverged_index = n + 3 * m + 2
         self.fw_on = bool(self.F[3].any())
+
+    def _pack(self, scenario: Scenario, m: int, n: int) -> None:
+        """The packed arrays the frame kernel takes (see kernel.frame), and views into them."""
+        six, size = self.six, kernel.work_size(m)
+        self.FT = np.stack([self.F, self.F_lin])
+        C6 = six.C if six else np.ones(kernel.C_INPUTS + 4 * m)
+        self.Cp = np.concatenate([C6, self.lp, self.ref])
+        self.IO = np.zeros(7 + 3 * m)
+        self.pos, self.cmd = self.IO[7 : 7 + m], self.IO[7 + m : 7 + 3 * m]
+        tx = six.tx if six else np.zeros((2, n))
+        tu = six.tu if six else np.zeros((2, m))
+        self.TT = np.hstack([tx, tu])
+        self.W = np.zeros((2, size + n))
+        self.S6, self.Sl = self.W[0, :size], self.W[1, :size]
+        for S in (self.S6, self.Sl):
+            S[:n] = scenario.x0
+            S[n + 3 * m], S[n + 3 * m + 1] = scenario.law.k4_hat0, scenario.law.k5_hat0
+        self.x_view = {"6dof": self.S6[:n], "linear": self.Sl[:n]}
+        self.PG = np.hstack([self.Phi, self.Gamma])
+        self.G = kernel.pack_program(tuple(g.source for g in self.dist.G))
+        self.lp_view = self.Cp[len(C6) : len(C6) + 5]
+        self.kargs = (
+            self.kind,
+            self.M_tab,
+            self.seg,
+            self.gam,
+            self.FT,
+            self.Cp,
+            self.IO,
+            self.TT,
+            self.W,
+            self.log.LL,
+            self.PG,
+            self.G,
+        )
 
     def _tabulate(self, scenario: Scenario, gains: LawInputs | None, m: int) -> None:
         """Faults (eq. 17), gamma(t), F w(t) and the (R, K_t) segment for every frame."""
@@ -404,8 +417,8 @@ class _Loop:
     def run(self) -> int:
         """Every frame until the end or until both plants stop; returns frames logged.
 
-        Per frame: read the 6-DOF's state and positions, one compiled call (two when G(x)
-        is set, with G in between), write the commands, JSBSim's step.
+        Per frame: read the 6-DOF's state and positions, one compiled call
+        (:func:`aftc_jsb.kernel.frame`), write the commands, JSBSim's step.
         """
         k, count = 0, self.frames
         try:
@@ -420,66 +433,34 @@ class _Loop:
             count = k
         if self.six_on:  # the last frame's log and estimates
             self._read_positions()
-            kernel.six_after(
-                count - 1,
-                self.kind,
-                self.gam,
-                self.lp,
-                self.F,
-                self.six.C,
-                self.pos,
-                self.S["6dof"],
-                self.log.data["6dof"],
-            )
+            self._six_after(count - 1)
+
         self._finish()
         return count
 
     def _read_positions(self) -> None:
-        pos = self.pos
-        for j, get in enumerate(self.six.pos_get):
-            pos[j] = get()
+        self.pos[:] = [get() for get in self.six.pos_get]
+
+    def _six_after(self, k: int) -> None:
+        """Log frame k of the 6-DOF and advance its estimates (its step has run)."""
+        kernel.six_after(
+            k, self.kind, self.gam, self.lp_view, self.F, self.Cp, self.pos, self.S6, self.log.LL[0]
+        )
 
     def _frame(self, k: int) -> bool:
         """One frame of both plants; False once neither flies."""
         six, six_on = self.six, self.six_on
         if six_on:
-            self.raw[:] = [get() for get in six.raw_get]
+            self.IO[:7] = [get() for get in six.raw_get]
             if k > 0:
                 self._read_positions()
-            if self.raw[6] < GEAR_CHECK_AGL_FT and six.ground_contact():
-                self._finish_six_frame_before_stop(k)
+            if self.IO[6] < GEAR_CHECK_AGL_FT and six.ground_contact():
+                if k > 0:
+                    self._six_after(k - 1)
                 self._stop("6dof", "ground contact (weight on wheels)", k)
                 six_on = False
-        ops, vals, starts = self.g_prog
-        code, big = kernel.frame(
-            k,
-            six_on,
-            self.lin_on,
-            self.kind,
-            self.M_tab,
-            self.seg,
-            self.gam,
-            self.lp,
-            self.F,
-            self.C6,
-            self.raw,
-            self.pos,
-            self.tx,
-            self.tu,
-            self.S6,
-            self.L6,
-            self.cmd,
-            self.Phi,
-            self.Gamma,
-            self.ref,
-            self.F_lin,
-            self.Sl,
-            self.xn,
-            self.Ll,
-            ops,
-            vals,
-            starts,
-        )
+        flags = (1 if six_on else 0) | (2 if self.lin_on else 0)
+        code, big = _frame_kernel(k, flags, *self.kargs)
         if code:
             self._stop("6dof", six.stop_reason(code, self.x_view["6dof"]), k)
         elif six_on:
@@ -495,13 +476,6 @@ class _Loop:
             reason = "linear state diverged" if big > LINEAR_LIMIT else None
             self._stop("linear", reason or _estimate_reason(self.Sl, self.m), k + 1)
         return self.six_on or self.lin_on
-
-    def _finish_six_frame_before_stop(self, k: int) -> None:
-        """Log frame k-1 of the 6-DOF (its step ran) when it stops before frame k's kernel."""
-        if k > 0:
-            kernel.six_after(
-                k - 1, self.kind, self.gam, self.lp, self.F, self.six.C, self.pos, self.S6, self.L6
-            )
 
     def _finish(self) -> None:
         """Saturation flags after the loop, from the logs: on the 6-DOF an actuator output at
@@ -538,6 +512,9 @@ class _Loop:
             six.layer.write(k * self.dt, self.F[0, k], self.F[1, k], self.F[2, k])
         if k in self.malfunction_frames:
             six.layer.switch_malfunctions(k * self.dt)
+
+
+_frame_kernel = kernel.frame
 
 
 def _estimate_reason(S: np.ndarray, m: int) -> str:
