@@ -393,8 +393,9 @@ def frame(k, flags, kind, M_tab, seg, gam, FT, C, IO, TT, W, LL, PG, G):  # noqa
 
     Packed arguments (fewer arrays to pass from Python each frame): ``flags`` bit 0 the
     6-DOF flies, bit 1 the linear reference; ``FT`` = [eq.-17 tables of the 6-DOF, of the
-    linear plant]; ``C`` = 6-DOF constants, then [eps, r4, r5, bound, dt] and the fault
-    reference; ``IO`` = [7 raw state values, m positions, 2m command outputs]; ``TT`` =
+    linear plant]; ``C`` = 6-DOF constants, then [eps, r4, r5, bound, dt], the fault
+    reference and the terrain elevation (ft); ``IO`` = [6 raw state values, AGL (set here),
+    m positions, 2m command outputs]; ``TT`` =
     [trim-schedule x | u]; ``W`` = work vectors (row 0 6-DOF, row 1 linear, with scratch);
     ``LL`` = logs; ``PG`` = [Phi | Gamma]; ``G`` = :func:`pack_program`.
     Returns (6-DOF stop code, max |x_lin| after the step).
@@ -404,6 +405,7 @@ def frame(k, flags, kind, M_tab, seg, gam, FT, C, IO, TT, W, LL, PG, G):  # noqa
     nc = C_INPUTS + 4 * m
     lp, ref = C[nc : nc + 5], C[nc + 5 : nc + 5 + m]
     raw, pos, cmd = IO[:7], IO[7 : 7 + m], IO[7 + m : 7 + 3 * m]
+    raw[6] = raw[4] - C[nc + 5 + m]  # height above the (flat) terrain, ft
     size = W.shape[1] - n
     S6, Sl, xn = W[0, :size], W[1, :size], W[1, size:]
     d = n + 2 * m
@@ -446,7 +448,7 @@ def pack_program(sources: tuple[str, ...]) -> np.ndarray:
 def warm_up(m: int = 3) -> None:
     """Compile (or load from numba's cache) the frame kernel with the types the loop uses."""
     n = N_STATES
-    C = np.zeros(C_INPUTS + 4 * m + 5 + m)
+    C = np.zeros(C_INPUTS + 4 * m + 5 + m + 1)
     C[C_INPUTS : C_INPUTS + 2 * m] = 1.0
     C[C_INPUTS + 4 * m + 4] = 0.01
     size = work_size(m)

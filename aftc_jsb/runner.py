@@ -170,7 +170,8 @@ class _SixDof:
                 setter = self.sim.prop(f"{prefix}/disturbance-{unit}", writable=True).set
                 self.dist_set.append((setter, ch.position_per_unit))
         prop = self.sim.prop
-        self.raw_get = [prop(p).get for p in (*STATE_PROPERTIES, "position/h-agl-ft")]
+        self.raw_get = [prop(p).get for p in STATE_PROPERTIES]
+        self.terrain_ft = self.sim.get("position/terrain-elevation-asl-ft")  # flat terrain
         self.wow = [prop(f"gear/unit[{i}]/WOW").get for i in range(self._n_gear())]
         self.pos_get = [prop(p).get for p in c.position_properties]
         self.writes = [  # (setter, base, index into the kernel's command vector)
@@ -329,7 +330,8 @@ class _Loop:
         six, size = self.six, kernel.work_size(m)
         self.FT = np.stack([self.F, self.F_lin])
         C6 = six.C if six else np.ones(kernel.C_INPUTS + 4 * m)
-        self.Cp = np.concatenate([C6, self.lp, self.ref])
+        terrain = six.terrain_ft if six else 0.0
+        self.Cp = np.concatenate([C6, self.lp, self.ref, [terrain]])
         self.IO = np.zeros(7 + 3 * m)
         self.pos, self.cmd = self.IO[7 : 7 + m], self.IO[7 + m : 7 + 3 * m]
         tx = six.tx if six else np.zeros((2, n))
@@ -451,10 +453,10 @@ class _Loop:
         """One frame of both plants; False once neither flies."""
         six, six_on = self.six, self.six_on
         if six_on:
-            self.IO[:7] = [get() for get in six.raw_get]
+            self.IO[:6] = [get() for get in six.raw_get]
             if k > 0:
                 self._read_positions()
-            if self.IO[6] < GEAR_CHECK_AGL_FT and six.ground_contact():
+            if self.IO[4] - six.terrain_ft < GEAR_CHECK_AGL_FT and six.ground_contact():
                 if k > 0:
                     self._six_after(k - 1)
                 self._stop("6dof", "ground contact (weight on wheels)", k)
