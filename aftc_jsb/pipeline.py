@@ -39,7 +39,7 @@ BEHAVIOUR_R = 10.0
 EXCITATION_AMPLITUDE = {"de": 1.0, "dc": 2.0, "dp": 8.0}
 EXCITATION_BAND_HZ = (0.01, 2.0)
 # Learner settings measured best on cvf streams (benchmarks/bench_learning_6dof.py): a smooth
-# window with trapezoid quadrature over 0.4 s intervals (1.2 % gain error for R = I and for
+# window with trapezoid quadrature over 0.4 s intervals (1.6 % gain error for R = I, 1.1 % for
 # R = 0.01 I, against 5.8 % and 10.4 % with the box window and automatic intervals).
 LEARNER = {"window": "smooth", "quadrature": "trapezoid", "interval_frames": 48}
 STEP_S = 12.0

@@ -40,6 +40,7 @@ from aftc_jsb.errors import AftcError
 from aftc_jsb.trim import TrimPoint, restore
 
 STREAMS_FILE = "streams.parquet"
+JSBSIM_INPUT_DELAY_FRAMES = 1  # a position computed in run() k is integrated in run() k+1
 SIDECAR_FILE = "streams.json"
 EXTRA_RAW = ("position/h-agl-ft", "propulsion/engine[0]/n2", "propulsion/engine[0]/thrust-lbs")
 
@@ -93,8 +94,16 @@ class Streams:
         """Whether an unexcited twin flight was logged alongside."""
         return "xref_dv" in self.frame.columns
 
-    def arrays(self, referenced: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(t, X, U applied); minus the unexcited twin when logged and ``referenced``."""
+    def arrays(
+        self, referenced: bool = True, input_delay_frames: int = JSBSIM_INPUT_DELAY_FRAMES
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, X, U) with U[k] the applied input held over [t_k, t_k+1).
+
+        JSBSim integrates the state before it computes forces, so the actuator position
+        logged at frame k first acts over [t_k+1, t_k+2): with ``input_delay_frames = 1``
+        (the default) U is the logged positions shifted by one frame (U[0] = the position
+        at the start, 0 deviation). Minus the unexcited twin when logged and ``referenced``.
+        """
         names = self.metadata["input_names"]
         t = self.frame["t"].to_numpy(dtype=float)
         X = self.frame[[f"x_{s}" for s in STATE_NAMES]].to_numpy(dtype=float)
@@ -102,6 +111,8 @@ class Streams:
         if referenced and self.has_reference:
             X = X - self.frame[[f"xref_{s}" for s in STATE_NAMES]].to_numpy(dtype=float)
             U = U - self.frame[[f"uref_{s}" for s in names]].to_numpy(dtype=float)
+        if input_delay_frames:
+            U = np.vstack([np.zeros((input_delay_frames, U.shape[1])), U[:-input_delay_frames]])
         return t, X, U
 
 
@@ -265,7 +276,8 @@ def _metadata(point, coords, dt, termination, n_frames, K_b, description) -> dic
         "state_names": list(STATE_NAMES),
         "input_names": list(coords.input_names),
         "units": coords.units(),
-        "learner_input": "u_* = applied positions (actuator outputs), held over each frame",
+        "learner_input": "u_* = applied positions (actuator outputs); the one logged at frame k "
+        "acts over [t_k+1, t_k+2) (JSBSim integrates before computing forces)",
         "behaviour_gain": K_b.tolist(),
         "excitation": description or {},
         "versions": package_versions(),
