@@ -28,7 +28,7 @@ import math
 import numpy as np
 from numba import njit
 
-LAW_NONE, LAW_LQR, LAW_ADAPTIVE = 0, 1, 2
+LAW_NONE, LAW_LQR, LAW_ADAPTIVE, LAW_EXTERNAL = 0, 1, 2, 3  # external: u set from Python
 N_STATES = 5
 C_OFF, C_LIM, C_DS, C_PATH, C_INPUTS = 0, 5, 12, 13, 14  # offsets into the constants vector
 
@@ -55,6 +55,8 @@ def _one_minus_exp_over(a: float) -> float:
 def _control(kind, M, gamma, eps, S, m) -> None:  # noqa: ANN001
     """u (S[5:5+m]) from x (S[0:5]): (23) with (26)-(28) and erratum 1; LQR; none."""
     st = N_STATES + 3 * m
+    if kind == LAW_EXTERNAL:  # a Python ControlLaw already wrote u (and its estimates)
+        return
     if kind == LAW_NONE:
         for j in range(m):
             S[N_STATES + j] = 0.0
@@ -469,3 +471,29 @@ def warm_up(m: int = 3) -> None:
             np.zeros((n, n + m)),
             pack_program(("0",) * m),
         )
+
+
+@njit(cache=True)
+def frame_external(k, flags, M_tab, seg, gam, FT, C, IO, TT, W, LL, PG, G):  # noqa: ANN001, ANN201
+    """:func:`frame` for a law evaluated in Python: the caller has already logged frame k-1
+    (:func:`six_after`), set the 6-DOF state (:func:`six_state`) and written each plant's u
+    and estimates into the work vectors; this applies G(x), eq. 17, the linear step, logs."""
+    m = FT.shape[3]
+    n = N_STATES
+    nc = C_INPUTS + 4 * m
+    lp, ref = C[nc : nc + 5], C[nc + 5 : nc + 5 + m]
+    cmd = IO[7 + m : 7 + 3 * m]
+    size = W.shape[1] - n
+    S6, Sl, xn = W[0, :size], W[1, :size], W[1, size:]
+    d = n + 2 * m
+    t = k * lp[4]
+    big = 0.0
+    if flags & 1:
+        eval_G_packed(G, S6, t, S6[d : d + m])
+        six_command(k, LAW_EXTERNAL, M_tab, seg, gam, lp, FT[0], C, S6, cmd)
+    if flags & 2:
+        eval_G_packed(G, Sl, t, Sl[d : d + m])
+        big = linear_frame(
+            k, LAW_EXTERNAL, M_tab, seg, gam, lp, PG[:, :n], PG[:, n:], ref, FT[1], Sl, xn, LL[1]
+        )
+    return big

@@ -10,6 +10,7 @@ logged; the run goes on while the other plant flies.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,6 +40,7 @@ from aftc_jsb.streams import Envelope, package_versions
 from aftc_jsb.trim import TrimPoint, restore, trim_schedule
 
 PLANTS = ("6dof", "linear")
+LawFactory = Callable[["Scenario", "LawInputs | None", int], ControlLaw]
 LINEAR_LIMIT = 1e6  # |x| beyond this on the linear plant counts as divergence
 GEAR_CHECK_AGL_FT = 30.0  # weight-on-wheels is read only below this height
 
@@ -248,8 +250,16 @@ def run(
     bundle: ModelBundle | None = None,
     linear_model: str | None = None,
     envelope: Envelope | None = None,
+    law: LawFactory | None = None,
 ) -> RunResult:
-    """Run ``scenario`` on the 6-DOF, the linear reference, or both side by side."""
+    """Run ``scenario`` on the 6-DOF, the linear reference, or both side by side.
+
+    ``law``: your own control law instead of the scenario's: a callable
+    ``(scenario, gains, m) -> ControlLaw`` (see :mod:`aftc_jsb.law`) called once per plant;
+    ``gains`` holds the learned K_t and R schedule. It runs in Python each frame (about
+    10 us more per frame than the compiled built-in laws); faults, disturbances, stops and
+    outputs are the same.
+    """
     plants = {"both": PLANTS, "6dof": ("6dof",), "linear": ("linear",)}.get(plant)
     if plants is None:
         raise AftcError(f"plant must be 6dof, linear or both, not {plant!r}")
@@ -266,7 +276,7 @@ def run(
     m = len(scenario.input_names)
     env = envelope or Envelope()
     with threadpool_limits(1, user_api="blas"):  # an idle OpenBLAS thread spins on a core
-        loop = _Loop(scenario, point, model, gains, plants, env, m)
+        loop = _Loop(scenario, point, model, gains, plants, env, m, law)
         count = loop.run()
     info = {
         "bundle": str(bundle.directory),
@@ -275,6 +285,7 @@ def run(
         "dt": point.dt,
         "frames": count,
         "fault_injection": loop.injection,
+        "law": "external (Python)" if law else scenario.law.kind,
     }
     return RunResult(scenario, loop.log.frame(count), loop.terminations, plants, info)
 
@@ -295,7 +306,7 @@ class _Loop:
     property reads/writes and compiled kernels (:mod:`aftc_jsb.kernel`) run, into
     preallocated arrays."""
 
-    def __init__(self, scenario, point, model, gains, plants, envelope, m) -> None:  # noqa: ANN001
+    def __init__(self, scenario, point, model, gains, plants, envelope, m, law=None) -> None:  # noqa: ANN001
         self.scenario, self.plants, self.m = scenario, plants, m
         self.dt = point.dt
         self.frames = int(round(scenario.duration_s / self.dt))
@@ -307,6 +318,9 @@ class _Loop:
         self.terminations = {p: "completed" for p in plants}
         self.alive = {p: True for p in plants}
         self._tabulate(scenario, gains, m)
+        self.external = {p: law(scenario, gains, m) for p in plants} if law else None
+        if self.external:
+            self.kind = kernel.LAW_EXTERNAL
         kernel.warm_up(m)
         self.six = _SixDof(point, scenario, envelope) if "6dof" in plants else None
         self.injection = self._injection_note()
@@ -341,11 +355,14 @@ class _Loop:
         self.S6, self.Sl = self.W[0, :size], self.W[1, :size]
         for S in (self.S6, self.Sl):
             S[:n] = scenario.x0
-            S[n + 3 * m], S[n + 3 * m + 1] = scenario.law.k4_hat0, scenario.law.k5_hat0
+            adaptive = scenario.law.kind == "adaptive"  # other laws have no estimates to log
+            S[n + 3 * m] = scenario.law.k4_hat0 if adaptive else math.nan
+            S[n + 3 * m + 1] = scenario.law.k5_hat0 if adaptive else math.nan
         self.x_view = {"6dof": self.S6[:n], "linear": self.Sl[:n]}
         self.PG = np.hstack([self.Phi, self.Gamma])
         self.G = kernel.pack_program(tuple(g.source for g in self.dist.G))
         self.lp_view = self.Cp[len(C6) : len(C6) + 5]
+        self.prev_x6, self.prev_xl = np.zeros(n), np.zeros(n)
         self.kargs = (
             self.kind,
             self.M_tab,
@@ -424,8 +441,9 @@ class _Loop:
         """
         k, count = 0, self.frames
         try:
+            step = self._frame_external if self.external else self._frame
             for k in range(self.frames):
-                if not self._frame(k):
+                if not step(k):
                     count = k + 1
                     break
         except KeyboardInterrupt:
@@ -477,6 +495,82 @@ class _Loop:
         if self.lin_on and (big > LINEAR_LIMIT or self.Sl[self.diverged_index]):
             reason = "linear state diverged" if big > LINEAR_LIMIT else None
             self._stop("linear", reason or _estimate_reason(self.Sl, self.m), k + 1)
+        return self.six_on or self.lin_on
+
+    def _frame_external(self, k: int) -> bool:
+        """One frame with a Python ControlLaw per plant (the slow path of ``run(law=...)``)."""
+        six, six_on, n, m = self.six, self.six_on, len(STATE_NAMES), self.m
+        st = n + 3 * m
+        t = k * self.dt
+        if six_on:
+            self.IO[:6] = [get() for get in six.raw_get]
+            self.IO[6] = self.IO[4] - six.terrain_ft
+            if k > 0:
+                self._read_positions()
+                self._six_after(k - 1)
+                self.external["6dof"].advance((k - 1) * self.dt, self.prev_x6, self.dt)
+            code = (
+                8
+                if (self.IO[6] < GEAR_CHECK_AGL_FT and six.ground_contact())
+                else (
+                    kernel.six_state(
+                        self.IO[:7], self.Cp, self.TT[:, :n], self.TT[:, n:], self.S6, m
+                    )
+                )
+            )
+            law6 = self.external["6dof"]
+            if code or law6.diverged:
+                self._stop(
+                    "6dof",
+                    law6.reason
+                    if law6.diverged and not code
+                    else six.stop_reason(code, self.x_view["6dof"]),
+                    k,
+                )
+                six_on = False
+            else:
+                self.prev_x6[:] = self.S6[:n]
+                law6.compute(t, self.prev_x6, self.S6[n : n + m])
+                self.S6[st], self.S6[st + 1] = law6.k4_hat, law6.k5_hat
+                self.S6[st + 3] = getattr(law6, "norm_RKx", math.nan)
+        lin_on = self.lin_on
+        if lin_on:
+            lawl = self.external["linear"]
+            self.prev_xl[:] = self.Sl[:n]
+            lawl.compute(t, self.prev_xl, self.Sl[n : n + m])
+            self.Sl[st], self.Sl[st + 1] = lawl.k4_hat, lawl.k5_hat
+            self.Sl[st + 3] = getattr(lawl, "norm_RKx", math.nan)
+        flags = (1 if six_on else 0) | (2 if lin_on else 0)
+        big = kernel.frame_external(
+            k,
+            flags,
+            self.M_tab,
+            self.seg,
+            self.gam,
+            self.FT,
+            self.Cp,
+            self.IO,
+            self.TT,
+            self.W,
+            self.log.LL,
+            self.PG,
+            self.G,
+        )
+        if six_on:
+            if self.layer_on and (self.fault_changed[k] or k in self.malfunction_frames):
+                self._six_fault_layer(k)
+            cmd = self.cmd.tolist()
+            for setter, base, j in six.writes:
+                setter(base + cmd[j])
+            if k == six.gust_frame:
+                six.sim.set_many(six.gust.gust_settings())
+            six.step()
+        if lin_on:
+            lawl.advance(t, self.prev_xl, self.dt)
+            if big > LINEAR_LIMIT or lawl.diverged:
+                self._stop(
+                    "linear", "linear state diverged" if big > LINEAR_LIMIT else lawl.reason, k + 1
+                )
         return self.six_on or self.lin_on
 
     def _finish(self) -> None:

@@ -174,3 +174,42 @@ def test_stock_aircraft_runs_with_faults_on_the_command_path(tmp_path) -> None:
     big = np.abs(cmd) > 0.05
     assert big.sum() > 10
     assert np.allclose(applied[big] / cmd[big], 0.5, rtol=0.02)  # elevator has no actuator
+
+
+@pytest.mark.parametrize("name", ["paper-fig-slow", "lqr-baseline"])
+def test_a_python_law_reproduces_the_compiled_builtin(bundle: ModelBundle, name: str) -> None:
+    """run(law=...) with law.py's reference classes equals the compiled built-in law, on both
+    plants, with faults, G(x), the R switch (paper-fig-slow) and retrim (lqr-baseline)."""
+    from aftc_jsb.runner import make_law
+
+    sc = _scenario(name, duration_s=20.0)
+    builtin = run(sc, plant="both", bundle=bundle)
+    external = run(sc, plant="both", bundle=bundle, law=make_law)
+    assert external.info["law"] == "external (Python)"
+    assert builtin.terminations == external.terminations
+    for col in ("linear.x_dalpha", "linear.ucmd_dp", "linear.k5_hat"):  # rounding only
+        a, b = builtin.log[col].to_numpy(), external.log[col].to_numpy()
+        assert np.allclose(a, b, rtol=0, atol=1e-12, equal_nan=True), col
+    # on the 6-DOF, rounding differences (the sum K1 + K2 + K3 in another order) pass through
+    # the actuator rate limiter and grow a little; 1e-5 of each signal's peak bounds them
+    for col in ("6dof.x_dh", "6dof.x_dq", "6dof.ucmd_de", "6dof.u_de", "6dof.k5_hat"):
+        a, b = builtin.log[col].to_numpy(), external.log[col].to_numpy()
+        assert np.array_equal(np.isnan(a), np.isnan(b)), col
+        if not np.isnan(a).all():  # LQR has no estimates: NaN on both paths
+            assert np.nanmax(np.abs(a - b)) <= 1e-5 * np.nanmax(np.abs(a)), col
+
+
+def test_a_user_law_variant_runs_through_the_same_loop(bundle: ModelBundle) -> None:
+    """A law of the user's own (here: LQR at half gain) on the ControlLaw interface."""
+    from aftc_jsb.law import LqrLaw
+
+    def half_gain(scenario, gains, m):  # noqa: ANN001, ANN202
+        return LqrLaw(0.5 * gains.K_t)
+
+    res = run(_scenario("lqr-baseline", duration_s=5.0), plant="both", bundle=bundle, law=half_gain)
+    x0 = np.array(load_scenario("lqr-baseline").x0)
+    K = bundle.gain(10 * np.eye(5), np.eye(3)).K
+    assert np.allclose(
+        res.log[["linear.ucmd_de", "linear.ucmd_dc", "linear.ucmd_dp"]].to_numpy()[0], -0.5 * K @ x0
+    )
+    assert set(res.terminations.values()) == {"completed"}
