@@ -257,8 +257,8 @@ def run(
     ``law``: your own control law instead of the scenario's: a callable
     ``(scenario, gains, m) -> ControlLaw`` (see :mod:`aftc_jsb.law`) called once per plant;
     ``gains`` holds the learned K_t and R schedule. It runs in Python each frame (about
-    10 us more per frame than the compiled built-in laws); faults, disturbances, stops and
-    outputs are the same.
+    35 us more per frame, both plants, than the compiled built-in laws); faults,
+    disturbances, stops and outputs are the same.
     """
     plants = {"both": PLANTS, "6dof": ("6dof",), "linear": ("linear",)}.get(plant)
     if plants is None:
