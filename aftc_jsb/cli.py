@@ -136,9 +136,37 @@ def cmd_run(args: argparse.Namespace) -> int:
         from aftc_jsb.bundle import ModelBundle
 
         bundle = ModelBundle.open(args.models)
-    result, paths = run_and_save(scenario, args.out, plant=args.plant, bundle=bundle)
+    law = load_law_factory(args.law) if args.law else None
+    result, paths = run_and_save(scenario, args.out, plant=args.plant, bundle=bundle, law=law)
     _print_run(result, paths)
     return 0
+
+
+def load_law_factory(spec: str):  # noqa: ANN201
+    """``module:function`` (a module on sys.path or a .py file) -> the law factory."""
+    import importlib
+    import importlib.util
+    from pathlib import Path
+
+    module_name, _, attr = spec.partition(":")
+    if not attr:
+        raise AftcError(f"--law must be MODULE:FUNCTION (or FILE.py:FUNCTION), got {spec!r}")
+    try:
+        if module_name.endswith(".py"):
+            path = Path(module_name)
+            if not path.is_file():
+                raise AftcError(f"--law: file {path} not found")
+            mod_spec = importlib.util.spec_from_file_location(path.stem, path)
+            module = importlib.util.module_from_spec(mod_spec)
+            mod_spec.loader.exec_module(module)  # type: ignore[union-attr]
+        else:
+            module = importlib.import_module(module_name)
+    except ImportError as exc:
+        raise AftcError(f"--law: cannot import {module_name}: {exc}") from None
+    factory = getattr(module, attr, None)
+    if not callable(factory):
+        raise AftcError(f"--law: {module_name} has no callable {attr!r}")
+    return factory
 
 
 def _print_run(result, paths) -> None:  # noqa: ANN001
@@ -304,6 +332,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="shipped scenario name or TOML path")
     p.add_argument("--plant", default="both", choices=["6dof", "linear", "both"])
     p.add_argument("--models", help="model bundle folder (default: the scenario's)")
+    p.add_argument(
+        "--law",
+        help="your own law: MODULE:FACTORY or FILE.py:FACTORY, a callable "
+        "(scenario, gains, m) -> aftc_jsb.law.ControlLaw",
+    )
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_run)
 

@@ -698,8 +698,12 @@ def _json_safe(obj: Any) -> Any:
 
 
 def run_and_save(
-    scenario: Scenario, out: str | Path, plant: str = "both", bundle: ModelBundle | None = None
+    scenario: Scenario,
+    out: str | Path,
+    plant: str = "both",
+    bundle: ModelBundle | None = None,
+    law: LawFactory | None = None,
 ) -> tuple[RunResult, dict[str, Path]]:
     """Run and write the outputs; a run that stops early still writes everything."""
-    result = run(scenario, plant=plant, bundle=bundle)
+    result = run(scenario, plant=plant, bundle=bundle, law=law)
     return result, save_run(result, out)

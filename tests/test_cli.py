@@ -51,3 +51,29 @@ def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, needle) ->
     assert "Traceback" not in res.stderr
     assert res.stdout == ""
     assert not out.exists()
+
+
+def test_run_with_a_law_from_a_file(tmp_path) -> None:
+    from pathlib import Path
+
+    from aftc_jsb.scenario import scenarios_dir
+
+    law_file = tmp_path / "mylaw.py"
+    law_file.write_text(
+        "from aftc_jsb.law import LqrLaw\n\n"
+        "def half(scenario, gains, m):\n"
+        "    return LqrLaw(0.5 * gains.K_t)\n"
+    )
+    text = (scenarios_dir() / "fault-loss.toml").read_text()
+    text = text.replace("duration_s = 60.0", "duration_s = 2.0").replace(
+        "onset_s = 15.0", "onset_s = 1.0"
+    )
+    text = text.replace('models = "data/cvf"', f'models = "{Path("data/cvf").resolve()}"')
+    patched = tmp_path / "short.toml"
+    patched.write_text(text)
+    ok = run_cli("run", str(patched), "--law", f"{law_file}:half", "--out", str(tmp_path / "o"))
+    assert ok.returncode == 0, ok.stderr
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["info"]["law"] == "external (Python)"
+    bad = run_cli("run", str(patched), "--law", f"{law_file}:missing", "--out", str(tmp_path))
+    assert bad.returncode == 2 and "no callable 'missing'" in bad.stderr
