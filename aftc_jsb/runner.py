@@ -484,18 +484,24 @@ class _Loop:
         if code:
             self._stop("6dof", six.stop_reason(code, self.x_view["6dof"]), k)
         elif six_on:
-            if self.layer_on and (self.fault_changed[k] or k in self.malfunction_frames):
-                self._six_fault_layer(k)
-            cmd = self.cmd.tolist()
-            for setter, base, j in six.writes:
-                setter(base + cmd[j])
-            if k == six.gust_frame:
-                six.sim.set_many(six.gust.gust_settings())
-            six.step()
+            self._write_and_step(k)
         if self.lin_on and (big > LINEAR_LIMIT or self.Sl[self.diverged_index]):
             reason = "linear state diverged" if big > LINEAR_LIMIT else None
             self._stop("linear", reason or _estimate_reason(self.Sl, self.m), k + 1)
         return self.six_on or self.lin_on
+
+    def _write_and_step(self, k: int) -> None:
+        """The 6-DOF's side of frame k after the kernel: fault layer (on the frames it
+        changes), command and disturbance properties, gust start, JSBSim's step."""
+        six = self.six
+        if self.layer_on and (self.fault_changed[k] or k in self.malfunction_frames):
+            self._six_fault_layer(k)
+        cmd = self.cmd.tolist()
+        for setter, base, j in six.writes:
+            setter(base + cmd[j])
+        if k == six.gust_frame:
+            six.sim.set_many(six.gust.gust_settings())
+        six.step()
 
     def _frame_external(self, k: int) -> bool:
         """One frame with a Python ControlLaw per plant (the slow path of ``run(law=...)``)."""
@@ -541,30 +547,9 @@ class _Loop:
             self.Sl[st], self.Sl[st + 1] = lawl.k4_hat, lawl.k5_hat
             self.Sl[st + 3] = getattr(lawl, "norm_RKx", math.nan)
         flags = (1 if six_on else 0) | (2 if lin_on else 0)
-        big = kernel.frame_external(
-            k,
-            flags,
-            self.M_tab,
-            self.seg,
-            self.gam,
-            self.FT,
-            self.Cp,
-            self.IO,
-            self.TT,
-            self.W,
-            self.log.LL,
-            self.PG,
-            self.G,
-        )
+        big = kernel.frame_external(k, flags, *self.kargs[1:])  # the same arrays, no law kind
         if six_on:
-            if self.layer_on and (self.fault_changed[k] or k in self.malfunction_frames):
-                self._six_fault_layer(k)
-            cmd = self.cmd.tolist()
-            for setter, base, j in six.writes:
-                setter(base + cmd[j])
-            if k == six.gust_frame:
-                six.sim.set_many(six.gust.gust_settings())
-            six.step()
+            self._write_and_step(k)
         if lin_on:
             lawl.advance(t, self.prev_xl, self.dt)
             if big > LINEAR_LIMIT or lawl.diverged:
