@@ -26,7 +26,7 @@ def _add_condition(p: argparse.ArgumentParser, required: bool = False) -> None:
 
 def cmd_trim(args: argparse.Namespace) -> int:
     """Trim on the glide slope and print (and optionally save) the trim point."""
-    from aftc_jsb.trim import trim
+    from aftc_jsb.plant.trim import trim
 
     point = trim(
         args.aircraft, args.speed_kt, args.gamma_deg, args.altitude_ft, dt=args.dt, mode=args.mode
@@ -39,7 +39,7 @@ def cmd_trim(args: argparse.Namespace) -> int:
 
 def cmd_check(args: argparse.Namespace) -> int:
     """Validate a scenario and print it resolved."""
-    from aftc_jsb.scenario import load_scenario
+    from aftc_jsb.scenario.parse import load_scenario
 
     print(json.dumps(load_scenario(args.scenario).to_dict(), indent=2))
     return 0
@@ -98,9 +98,9 @@ def cmd_learn(args: argparse.Namespace) -> int:
     """Learn K_t from logged streams; print it beside the model-based K."""
     import numpy as np
 
-    from aftc_jsb.learning import relative_gain_error
+    from aftc_jsb.learning.core import relative_gain_error
     from aftc_jsb.pipeline import learn_gain, model_gain_for
-    from aftc_jsb.streams import load
+    from aftc_jsb.sysid.streams import load
 
     meta = load(args.streams).metadata
     n, m = len(meta["state_names"]), len(meta["input_names"])
@@ -127,13 +127,13 @@ def cmd_learn(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a scenario on the 6-DOF, the linear reference or both; write the outputs."""
-    from aftc_jsb.runner import run_and_save
-    from aftc_jsb.scenario import load_scenario
+    from aftc_jsb.loop.runner import run_and_save
+    from aftc_jsb.scenario.parse import load_scenario
 
     scenario = load_scenario(args.scenario)
     bundle = None
     if args.models:
-        from aftc_jsb.bundle import ModelBundle
+        from aftc_jsb.learning.bundle import ModelBundle
 
         bundle = ModelBundle.open(args.models)
     law = load_law_factory(args.law) if args.law else None
@@ -189,10 +189,10 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
     """The main job: trim, identify, learn K_t for every (Q, R) the scenarios use, run them."""
     from pathlib import Path
 
-    from aftc_jsb.bundle import ModelBundle
+    from aftc_jsb.learning.bundle import ModelBundle
+    from aftc_jsb.loop.runner import run_and_save
     from aftc_jsb.pipeline import learn_bundle_gains, trim_and_identify
-    from aftc_jsb.runner import run_and_save
-    from aftc_jsb.scenario import load_scenario
+    from aftc_jsb.scenario.parse import load_scenario
 
     scenarios = [load_scenario(name) for name in (args.scenario or DEFAULT_PIPELINE_SCENARIOS)]
     first = scenarios[0]
@@ -257,7 +257,7 @@ def _numbers(text: str, name: str) -> list[float]:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """Sweep x(0) (and fault severity) on both plants; validity table and report.md."""
-    from aftc_jsb.compare import compare
+    from aftc_jsb.analysis.compare.core import compare
 
     result = compare(
         args.scenario,
@@ -286,7 +286,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_campaign(args: argparse.Namespace) -> int:
     """Expand a campaign spec into runs, execute them in parallel, collect one table."""
-    from aftc_jsb.campaign import run_campaign
+    from aftc_jsb.analysis.campaign.core import run_campaign
 
     table = run_campaign(
         args.spec,

@@ -2,7 +2,7 @@
 
 ``x = [dv, dalpha, dq, dtheta, dh]`` in m/s, deg, deg/s, deg, m and
 ``u = [de, dc, dp]`` in deg, deg, % throttle. Conversions to and from JSBSim live in
-:mod:`aftc_jsb.coords`; this module only names things.
+:mod:`aftc_jsb.plant.coords`; this module only names things.
 """
 
 from __future__ import annotations

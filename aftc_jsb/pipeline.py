@@ -2,7 +2,7 @@
 
 These are the functions behind ``aftc-jsb identify``, ``aftc-jsb learn`` and
 ``aftc-jsb pipeline``; each writes its artefacts atomically into a model bundle
-folder (see :mod:`aftc_jsb.bundle`).
+folder (see :mod:`aftc_jsb.learning.bundle`).
 """
 
 from __future__ import annotations
@@ -14,20 +14,20 @@ from typing import Any
 import numpy as np
 import scipy.linalg as sla
 
-from aftc_jsb import bundle as bnd
+from aftc_jsb.analysis.figures import figure_identification
 from aftc_jsb.atomic import write_json_atomic
-from aftc_jsb.coords import STATE_NAMES
 from aftc_jsb.errors import AftcError
-from aftc_jsb.excitation import ExcitationSpec, MultisineSpec, generate
-from aftc_jsb.figures import figure_identification
-from aftc_jsb.identify import IdentifiedModel, compare_eigenvalues, identify
-from aftc_jsb.learning import LearnResult, build_learning_data, learn, model_based_gain
-from aftc_jsb.linear_plant import discretize, simulate
-from aftc_jsb.linearize import LinearModel, jacobian
-from aftc_jsb.streams import Streams, collect
-from aftc_jsb.streams import load as load_streams
-from aftc_jsb.streams import save as save_streams
-from aftc_jsb.trim import TrimPoint, trim
+from aftc_jsb.learning import bundle as bnd
+from aftc_jsb.learning.core import LearnResult, build_learning_data, learn, model_based_gain
+from aftc_jsb.plant.coords import STATE_NAMES
+from aftc_jsb.plant.linear_plant import discretize, simulate
+from aftc_jsb.plant.linearize import LinearModel, jacobian
+from aftc_jsb.plant.trim import TrimPoint, trim
+from aftc_jsb.sysid.excitation import ExcitationSpec, MultisineSpec, generate
+from aftc_jsb.sysid.identify import IdentifiedModel, compare_eigenvalues, identify
+from aftc_jsb.sysid.streams import Streams, collect
+from aftc_jsb.sysid.streams import load as load_streams
+from aftc_jsb.sysid.streams import save as save_streams
 
 # Behaviour policy during data collection: a mild LQR on the Jacobian keeps the near-zero
 # height mode and the phugoid bounded; off-policy learning allows any behaviour policy.
@@ -151,7 +151,7 @@ def identified_model(fit: IdentifiedModel, point: TrimPoint, streams: Streams) -
 
 
 def _identification_report(jac, ident, fit, comparison) -> dict[str, Any]:  # noqa: ANN001
-    from aftc_jsb.identify import classify_longitudinal_modes
+    from aftc_jsb.sysid.identify import classify_longitudinal_modes
 
     def jsonable(v: Any) -> Any:
         if isinstance(v, complex | np.complexfloating):

@@ -17,11 +17,11 @@ import time
 
 from threadpoolctl import threadpool_limits
 
-from aftc_jsb.bundle import ModelBundle
-from aftc_jsb.runner import _Loop, resolve_gains, run
-from aftc_jsb.scenario import load_scenario
-from aftc_jsb.streams import Envelope
-from aftc_jsb.trim import restore
+from aftc_jsb.learning.bundle import ModelBundle
+from aftc_jsb.loop.runner import _Loop, resolve_gains, run
+from aftc_jsb.plant.trim import restore
+from aftc_jsb.scenario.parse import load_scenario
+from aftc_jsb.sysid.streams import Envelope
 
 
 def bare_frame(bundle: ModelBundle, frames: int) -> float:

@@ -1,4 +1,4 @@
-"""Benchmark of aftc_jsb.learning: gain error against scipy's CARE, sensitivity, wall time.
+"""Benchmark of aftc_jsb.learning.core: gain error against scipy's CARE, sensitivity, wall time.
 
 Run: python benchmarks/bench_learning.py [--model data/<aircraft>/linear_model_jacobian.json]
 A model file is JSON with keys "A" (n x n) and "B" (n x m), lists of lists.
@@ -16,7 +16,7 @@ import numpy as np
 from scipy.linalg import expm, solve_continuous_are
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.learning import (
+from aftc_jsb.learning.core import (
     build_learning_data,
     learn,
     learning_data_from_integrals,

@@ -2,7 +2,7 @@
 
 Run: python benchmarks/bench_learning_6dof.py [--quick] [--seeds N] [--jobs J] [--altitude FT]
 
-Flies the 6-DOF (plus its unexcited twin, see ``aftc_jsb.streams``) under an exploration
+Flies the 6-DOF (plus its unexcited twin, see ``aftc_jsb.sysid.streams``) under an exploration
 multisine and a behaviour LQR, learns K for Q = 10 I, R = I and R = 0.01 I with VI and PI, and
 compares it with the model-based K (Riccati on the Jacobian at the trim point).  Prints:
 
@@ -13,7 +13,7 @@ compares it with the model-based K (Riccati on the Jacobian at the trim point). 
 3. the best setting found.
 
 Columns: ``Jac`` = |K_learned - K_jac| / |K_jac| (the target, <= 5 %); ``id-Jac`` = the same for
-the Riccati gain of the least-squares identified model (``aftc_jsb.identify``) on the same,
+the Riccati gain of the least-squares identified model (``aftc_jsb.sysid.identify``) on the same,
 noise-free flight: how far the 6-DOF data themselves are from the Jacobian; ``L-id`` = learned
 vs identified gain: how far the learner is from what the data say.  Errors are mean (max) over
 the seeds of the multisine phases (Schroeder phases ignore the seed: one flight).  ``mid %`` in
@@ -41,18 +41,18 @@ import numpy as np
 import scipy.linalg as sla
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.excitation import ExcitationSpec, MultisineSpec, generate
-from aftc_jsb.identify import identify
-from aftc_jsb.learning import build_learning_data, learn, model_based_gain, relative_gain_error
-from aftc_jsb.linearize import LinearModel, jacobian
+from aftc_jsb.learning.core import build_learning_data, learn, model_based_gain, relative_gain_error
 from aftc_jsb.pipeline import (
     BEHAVIOUR_Q,
     BEHAVIOUR_R,
     EXCITATION_AMPLITUDE,
     EXCITATION_BAND_HZ,
 )
-from aftc_jsb.streams import collect
-from aftc_jsb.trim import trim
+from aftc_jsb.plant.linearize import LinearModel, jacobian
+from aftc_jsb.plant.trim import trim
+from aftc_jsb.sysid.excitation import ExcitationSpec, MultisineSpec, generate
+from aftc_jsb.sysid.identify import identify
+from aftc_jsb.sysid.streams import collect
 
 AIRCRAFT = "cvf"
 SPEED_KT, GAMMA_DEG = 140.0, -3.5

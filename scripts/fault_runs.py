@@ -16,8 +16,8 @@ from pathlib import Path
 
 from aftc_jsb.atomic import write_text_atomic
 from aftc_jsb.errors import AftcError
-from aftc_jsb.runner import run_and_save
-from aftc_jsb.scenario import load_scenario, shipped_scenarios
+from aftc_jsb.loop.runner import run_and_save
+from aftc_jsb.scenario.parse import load_scenario, shipped_scenarios
 
 HEADER = (
     "| scenario | plant | termination | converged | max after fault (dv, dalpha, dh) "

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from aftc_jsb.trim import TrimPoint, trim
+from aftc_jsb.plant.trim import TrimPoint, trim
 
 
 @pytest.fixture(scope="session")

@@ -56,11 +56,11 @@ def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, needle) ->
 def test_run_with_a_law_from_a_file(tmp_path) -> None:
     from pathlib import Path
 
-    from aftc_jsb.scenario import scenarios_dir
+    from aftc_jsb.scenario.parse import scenarios_dir
 
     law_file = tmp_path / "mylaw.py"
     law_file.write_text(
-        "from aftc_jsb.law import LqrLaw\n\n"
+        "from aftc_jsb.loop.law import LqrLaw\n\n"
         "def half(scenario, gains, m):\n"
         "    return LqrLaw(0.5 * gains.K_t)\n"
     )

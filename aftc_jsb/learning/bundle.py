@@ -1,0 +1,109 @@
+"""The models and gains a run needs, kept together in one folder (``data/<aircraft>/``).
+
+Layout::
+
+    trim_point.json                 the glide-slope trim (restores the 6-DOF exactly)
+    linear_model_jacobian.json      central-difference Jacobian (paper coordinates)
+    linear_model_identified.json    least-squares model from the logged streams
+    linear_model.json               both of them, as {"jacobian": ..., "identified": ...}
+    streams/streams.parquet (+ .json)   the logged input/state streams
+    gains/K_t_Q<q>_R<r>.json        learned K_t for each (Q, R)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from aftc_jsb.errors import AftcError
+from aftc_jsb.learning.core import LearnResult, load_json
+from aftc_jsb.plant.linearize import LinearModel
+from aftc_jsb.plant.trim import TrimPoint
+
+TRIM_FILE = "trim_point.json"
+JACOBIAN_FILE = "linear_model_jacobian.json"
+IDENTIFIED_FILE = "linear_model_identified.json"
+BOTH_MODELS_FILE = "linear_model.json"
+STREAMS_DIR = "streams"
+GAINS_DIR = "gains"
+
+
+def gain_filename(Q: np.ndarray, R: np.ndarray) -> str:
+    """``K_t_Q10_R1.json`` for scalar multiples of I, a short hash otherwise."""
+    return f"K_t_Q{_weight_tag(Q)}_R{_weight_tag(R)}.json"
+
+
+def _weight_tag(W: np.ndarray) -> str:
+    W = np.asarray(W, dtype=float)
+    if np.allclose(W, W[0, 0] * np.eye(len(W)), rtol=0, atol=0):
+        return f"{W[0, 0]:g}"
+    return hashlib.sha1(np.round(W, 12).tobytes()).hexdigest()[:8]
+
+
+@dataclass
+class ModelBundle:
+    """Trim point, linear models and learned gains for one aircraft and trim condition."""
+
+    directory: Path
+    trim_point: TrimPoint
+
+    @classmethod
+    def open(cls, directory: str | Path) -> ModelBundle:
+        """Open a bundle folder; its trim point must be there."""
+        d = Path(directory)
+        if not (d / TRIM_FILE).is_file():
+            raise AftcError(
+                f"model bundle {d} has no {TRIM_FILE}: run 'aftc-jsb pipeline' (or "
+                "'aftc-jsb identify --out {d}') first"
+            )
+        return cls(d, TrimPoint.load_json(d / TRIM_FILE))
+
+    def linear_model(self, which: str = "identified") -> LinearModel:
+        """The Jacobian or the identified model."""
+        files = {"jacobian": JACOBIAN_FILE, "identified": IDENTIFIED_FILE}
+        if which not in files:
+            raise AftcError(f"linear model must be 'jacobian' or 'identified', not {which!r}")
+        path = self.directory / files[which]
+        if not path.is_file():
+            raise AftcError(f"linear model file {path} not found")
+        model = LinearModel.load_json(path)
+        self._check_trim(path, model.trim_point)
+        return model
+
+    def gain_path(self, Q: np.ndarray, R: np.ndarray) -> Path:
+        """Where the K_t learned for (Q, R) lives."""
+        return self.directory / GAINS_DIR / gain_filename(Q, R)
+
+    def gain(self, Q: np.ndarray, R: np.ndarray) -> LearnResult:
+        """The K_t learned for (Q, R), checked against this bundle's aircraft and trim."""
+        path = self.gain_path(Q, R)
+        if not path.is_file():
+            raise AftcError(
+                f"learned K_t file {path} not found: run 'aftc-jsb learn --streams "
+                f"{self.directory / STREAMS_DIR} --q ... --r ... --out {path}'"
+            )
+        result = load_json(path)
+        trim = result.provenance.get("trim_point")
+        if trim is None:
+            raise AftcError(f"learned K_t file {path} does not say which trim point it is for")
+        self._check_trim(path, trim)
+        if not (np.allclose(result.Q, Q) and np.allclose(result.R, R)):
+            raise AftcError(f"learned K_t file {path} was learned for other Q, R")
+        return result
+
+    def _check_trim(self, path: Path, trim: dict) -> None:
+        mine = self.trim_point
+        if trim.get("aircraft") != mine.aircraft:
+            raise AftcError(
+                f"{path} was made for aircraft {trim.get('aircraft')}, "
+                f"the bundle is for {mine.aircraft}"
+            )
+        same = trim.get("condition") == json.loads(json.dumps(mine.to_dict()["condition"]))
+        if not same or abs(float(trim.get("alpha_deg", np.nan)) - mine.alpha_deg) > 1e-9:
+            raise AftcError(
+                f"{path} was made at another trim point than {self.directory / TRIM_FILE}"
+            )

@@ -1,0 +1,248 @@
+"""The paper's deviation coordinates about a trim point, and every unit conversion to JSBSim.
+
+``x = [dv, dalpha, dq, dtheta, dh]`` in m/s, deg, deg/s, deg, m and
+``u = [de, dc, dp]`` in deg, deg, % throttle (NOTES.md erratum 9: the paper's
+x(0) reads naturally in these units). ``dh`` is the height error from the
+straight glide path through the trim point (not from the trim altitude).
+Conversion to and from JSBSim properties happens only in this module.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from aftc_jsb.errors import AftcError
+from aftc_jsb.paper import STATE_LABELS, STATE_NAMES, STATE_UNITS  # noqa: F401 (re-exported)
+from aftc_jsb.plant.sim import STATE_TO_IC, AircraftProfile, Simulation, load_profile
+from aftc_jsb.plant.trim import TrimPoint, TrimSchedule
+
+FT_TO_M = 0.3048
+RAD_TO_DEG = 180.0 / math.pi
+# JSBSim properties behind x, in the order the conversion reads them.
+STATE_PROPERTIES: tuple[str, ...] = (
+    "velocities/vt-fps",
+    "aero/alpha-deg",
+    "velocities/q-rad_sec",
+    "attitude/theta-deg",
+    "position/h-sl-ft",
+    "position/distance-from-start-lat-mt",
+)
+
+
+@dataclass(frozen=True)
+class PaperCoordinates:
+    """Trim-point offsets and scales that turn JSBSim values into the paper's x and u."""
+
+    aircraft: str
+    vt0_mps: float
+    alpha0_deg: float
+    theta0_deg: float
+    h0_m: float
+    tan_gamma0: float
+    input_names: tuple[str, ...]
+    input_units: tuple[str, ...]
+    command_properties: tuple[tuple[str, ...], ...]
+    command_base: tuple[tuple[float, ...], ...]
+    command_per_unit: tuple[float, ...]
+    position_properties: tuple[str, ...]
+    position_per_unit: tuple[float, ...]
+    position_trim: tuple[float, ...]
+
+    @property
+    def n(self) -> int:
+        """Number of states."""
+        return len(STATE_NAMES)
+
+    @property
+    def m(self) -> int:
+        """Number of inputs."""
+        return len(self.input_names)
+
+    def units(self) -> dict[str, str]:
+        """Unit of every state and input, by name."""
+        return dict(
+            zip(STATE_NAMES + self.input_names, STATE_UNITS + self.input_units, strict=True)
+        )
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict."""
+        return asdict(self)
+
+    # --- state ---------------------------------------------------------------
+    def state_from_raw(self, raw: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """x from the values of STATE_PROPERTIES (in that order), written into ``out``."""
+        out[0] = raw[0] * FT_TO_M - self.vt0_mps
+        out[1] = raw[1] - self.alpha0_deg
+        out[2] = raw[2] * RAD_TO_DEG
+        out[3] = raw[3] - self.theta0_deg
+        out[4] = raw[4] * FT_TO_M - (self.h0_m + raw[5] * self.tan_gamma0)
+        return out
+
+    def initial_condition(self, x: np.ndarray) -> dict[str, float]:
+        """``ic/*`` values that put the aircraft at deviation ``x`` on the glide path start."""
+        x = _checked_vector(x, self.n, "x")
+        vt_fps = (self.vt0_mps + x[0]) / FT_TO_M
+        alpha = math.radians(self.alpha0_deg + x[1])
+        return {
+            "ic/u-fps": vt_fps * math.cos(alpha),
+            "ic/v-fps": 0.0,
+            "ic/w-fps": vt_fps * math.sin(alpha),
+            "ic/q-rad_sec": math.radians(x[2]),
+            "ic/theta-rad": math.radians(self.theta0_deg + x[3]),
+            "ic/h-sl-ft": (self.h0_m + x[4]) / FT_TO_M,
+        }
+
+    # --- inputs --------------------------------------------------------------
+    def command_values(self, u: np.ndarray) -> list[tuple[str, float]]:
+        """Property values that command deviation ``u`` (trim base + u * scale)."""
+        u = _checked_vector(u, self.m, "u")
+        values = []
+        for j in range(self.m):
+            for prop, base in zip(self.command_properties[j], self.command_base[j], strict=True):
+                values.append((prop, base + u[j] * self.command_per_unit[j]))
+        return values
+
+    def applied_from_positions(self, raw: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """Achieved u from the position properties' values, written into ``out``."""
+        for j in range(self.m):
+            out[j] = raw[j] * self.position_per_unit[j] - self.position_trim[j]
+        return out
+
+
+def paper_coordinates(point: TrimPoint, profile: AircraftProfile | None = None) -> PaperCoordinates:
+    """The deviation coordinates about ``point``."""
+    profile = profile or load_profile(point.aircraft)
+    if profile.name != point.aircraft:
+        raise AftcError(f"trim point is for {point.aircraft}, profile is {profile.name}")
+    bases = []
+    for ch in profile.inputs:
+        # a command property the trim set (throttle) keeps its trim value; others start at 0
+        bases.append(tuple(point.controls.get(p, 0.0) for p in ch.command))
+    return PaperCoordinates(
+        aircraft=profile.name,
+        vt0_mps=point.airspeed["vt_mps"],
+        alpha0_deg=point.alpha_deg,
+        theta0_deg=point.theta_deg,
+        h0_m=point.state["position/h-sl-ft"] * FT_TO_M,
+        tan_gamma0=math.tan(math.radians(point.gamma_deg)),
+        input_names=profile.input_names,
+        input_units=tuple(ch.unit for ch in profile.inputs),
+        command_properties=tuple(ch.command for ch in profile.inputs),
+        command_base=tuple(bases),
+        command_per_unit=tuple(ch.command_per_unit for ch in profile.inputs),
+        position_properties=tuple(ch.position for ch in profile.inputs),
+        position_per_unit=tuple(ch.position_per_unit for ch in profile.inputs),
+        position_trim=tuple(point.positions[ch.name] for ch in profile.inputs),
+    )
+
+
+def set_initial_deviation(
+    sim: Simulation, coords: PaperCoordinates, point: TrimPoint, x0: np.ndarray
+) -> None:
+    """Put a simulation restored at ``point`` physically at deviation ``x0``.
+
+    A consistent initial condition around the trim point (velocity, alpha,
+    pitch rate, attitude, height), controls and engine spools left at trim.
+    """
+    for name, value in point.state.items():
+        sim.set(STATE_TO_IC[name], value)
+    sim.set_many(point.controls)
+    sim.set_many(coords.initial_condition(x0))
+    sim.run_ic()
+    sim.set_many(point.engines)
+
+
+class PlantIO:
+    """Per-frame reads and writes of x and u on a simulation, through cached nodes.
+
+    Preallocated buffers; no allocation on the per-frame path.
+    """
+
+    def __init__(
+        self, sim: Simulation, coords: PaperCoordinates, schedule: TrimSchedule | None = None
+    ) -> None:
+        self.sim = sim
+        self.coords = coords
+        self._schedule = _ScheduleTable(schedule, coords) if schedule else None
+        self._input_offset = self._schedule.input_offset if self._schedule else np.zeros(coords.m)
+        self._state_get = [sim.prop(p).get for p in STATE_PROPERTIES]
+        self._pos_get = [sim.prop(p).get for p in coords.position_properties]
+        self._cmd_set = [
+            [sim.prop(p, writable=True).set for p in props] for props in coords.command_properties
+        ]
+        self._raw_state = np.zeros(len(STATE_PROPERTIES))
+        self._raw_pos = np.zeros(coords.m)
+
+    def read_raw_state(self) -> np.ndarray:
+        """The JSBSim values behind x (STATE_PROPERTIES order); a buffer reused each call."""
+        raw = self._raw_state
+        for i, get in enumerate(self._state_get):
+            raw[i] = get()
+        return raw
+
+    def read_state(self, out: np.ndarray) -> np.ndarray:
+        """x into ``out`` (from the local trim when a trim schedule is set)."""
+        raw = self.read_raw_state()
+        self.coords.state_from_raw(raw, out)
+        if self._schedule is not None:
+            self._schedule.locate(raw[5])
+            out -= self._schedule.state_offset
+        return out
+
+    def read_raw_positions(self) -> np.ndarray:
+        """The JSBSim position values behind the applied u; a buffer reused each call."""
+        raw = self._raw_pos
+        for j, get in enumerate(self._pos_get):
+            raw[j] = get()
+        return raw
+
+    def read_applied(self, out: np.ndarray) -> np.ndarray:
+        """Achieved u (actuator outputs) into ``out`` (from the local trim when scheduled)."""
+        self.coords.applied_from_positions(self.read_raw_positions(), out)
+        if self._schedule is not None:
+            out -= self._schedule.input_offset
+        return out
+
+    def write_command(self, u: np.ndarray) -> None:
+        """Command deviation ``u`` (from the local trim when a trim schedule is set)."""
+        c, extra = self.coords, self._input_offset
+        for j, setters in enumerate(self._cmd_set):
+            value = (u[j] + extra[j]) * c.command_per_unit[j]
+            for setter, base in zip(setters, c.command_base[j], strict=True):
+                setter(base + value)
+
+
+class _ScheduleTable:
+    """Piecewise-linear lookup of a TrimSchedule by along-track distance, no allocation."""
+
+    def __init__(self, schedule: TrimSchedule, coords: PaperCoordinates) -> None:
+        self.s = np.array(schedule.distance_m)
+        self.ds = self.s[1] - self.s[0]
+        zeros = np.zeros(len(self.s))
+        self.states = np.stack([schedule.dv, schedule.dalpha, zeros, schedule.dtheta, zeros], 1)
+        self.inputs = np.stack([schedule.inputs[n] for n in coords.input_names], 1)
+        self.state_offset = np.zeros(self.states.shape[1])
+        self.input_offset = np.zeros(self.inputs.shape[1])
+
+    def locate(self, s: float) -> None:
+        """Set the offsets for along-track distance ``s`` (held at the ends)."""
+        f = min(max(s / self.ds, 0.0), len(self.s) - 1.000001)
+        i = int(f)
+        w = f - i
+        np.multiply(self.states[i], 1.0 - w, out=self.state_offset)
+        self.state_offset += w * self.states[i + 1]
+        np.multiply(self.inputs[i], 1.0 - w, out=self.input_offset)
+        self.input_offset += w * self.inputs[i + 1]
+
+
+def _checked_vector(v: np.ndarray, size: int, name: str) -> np.ndarray:
+    arr = np.asarray(v, dtype=float).reshape(-1)
+    if arr.size != size:
+        raise AftcError(f"{name} must have {size} entries, got {arr.size}")
+    if not np.all(np.isfinite(arr)):
+        raise AftcError(f"{name} must be finite, got {arr.tolist()}")
+    return arr

@@ -1,0 +1,314 @@
+"""Logged input/state streams from the 6-DOF: collection, envelope stops, Parquet + JSON sidecar.
+
+Each frame k logs time t_k, the state x_k read before the step, the commanded
+u_k written for the step, the applied u_k (actuator outputs during the step,
+held over [t_k, t_k+1)), and the raw JSBSim values behind them. Columns:
+``t``, ``x_<state>``, ``u_<input>`` (applied: what the learner sees),
+``ucmd_<input>`` (commanded), ``raw_<property>``.
+
+The glide-slope trim is not an equilibrium of the descending 6-DOF: density and
+thrust change along the path (the terms the paper drops from (8)-(10)), so at
+fixed controls the state drifts slowly (about 0.7 deg of alpha in 120 s on cvf).
+``collect(..., reference=True)`` therefore also flies an unexcited twin (same
+trim, same behaviour policy, no excitation) and logs it as ``xref_*``/``uref_*``;
+:meth:`Streams.arrays` returns the excited flight minus its twin, which removes
+that drift to first order, and is what identification and learning use.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+from dataclasses import asdict, dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from aftc_jsb.atomic import write_atomic, write_json_atomic
+from aftc_jsb.errors import AftcError
+from aftc_jsb.plant.coords import (
+    STATE_NAMES,
+    STATE_PROPERTIES,
+    PaperCoordinates,
+    PlantIO,
+    paper_coordinates,
+)
+from aftc_jsb.plant.trim import TrimPoint, restore
+
+STREAMS_FILE = "streams.parquet"
+JSBSIM_INPUT_DELAY_FRAMES = 1  # a position computed in run() k is integrated in run() k+1
+SIDECAR_FILE = "streams.json"
+EXTRA_RAW = ("position/h-agl-ft", "propulsion/engine[0]/n2", "propulsion/engine[0]/thrust-lbs")
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Where a data-collection or closed-loop run may go; leaving it stops the run."""
+
+    max_abs_dv_mps: float = 20.0
+    max_abs_dalpha_deg: float = 6.0
+    max_abs_dtheta_deg: float = 15.0
+    max_abs_dh_m: float = 150.0
+    min_agl_ft: float = 50.0
+    alpha_max_deg: float = 15.0
+
+    def violation(self, x: np.ndarray, alpha_deg: float, agl_ft: float) -> str | None:
+        """Why (x, alpha, AGL) is outside the envelope, or None."""
+        if not (np.all(np.isfinite(x)) and math.isfinite(alpha_deg)):
+            return "non-finite state"
+        if agl_ft < self.min_agl_ft:
+            return f"ground proximity: {agl_ft:.0f} ft AGL < {self.min_agl_ft:g} ft"
+        if alpha_deg > self.alpha_max_deg:
+            return f"stall margin: alpha {alpha_deg:.1f} deg > {self.alpha_max_deg:g} deg"
+        limits = (
+            self.max_abs_dv_mps,
+            self.max_abs_dalpha_deg,
+            None,
+            self.max_abs_dtheta_deg,
+            self.max_abs_dh_m,
+        )
+        for name, value, limit in zip(STATE_NAMES, x, limits, strict=True):
+            if limit is not None and abs(value) > limit:
+                return f"envelope: |{name}| = {abs(value):.2f} > {limit:g}"
+        return None
+
+
+@dataclass
+class Streams:
+    """Logged frames and what produced them."""
+
+    frame: pd.DataFrame
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def termination(self) -> str:
+        """Why collection ended ('completed' or the envelope reason)."""
+        return str(self.metadata.get("termination", "completed"))
+
+    @property
+    def has_reference(self) -> bool:
+        """Whether an unexcited twin flight was logged alongside."""
+        return "xref_dv" in self.frame.columns
+
+    def arrays(
+        self, referenced: bool = True, input_delay_frames: int = JSBSIM_INPUT_DELAY_FRAMES
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, X, U) with U[k] the applied input held over [t_k, t_k+1).
+
+        JSBSim integrates the state before it computes forces, so the actuator position
+        logged at frame k first acts over [t_k+1, t_k+2): with ``input_delay_frames = 1``
+        (the default) U is the logged positions shifted by one frame (U[0] = the position
+        at the start, 0 deviation). Minus the unexcited twin when logged and ``referenced``.
+        """
+        names = self.metadata["input_names"]
+        t = self.frame["t"].to_numpy(dtype=float)
+        X = self.frame[[f"x_{s}" for s in STATE_NAMES]].to_numpy(dtype=float)
+        U = self.frame[[f"u_{s}" for s in names]].to_numpy(dtype=float)
+        if referenced and self.has_reference:
+            X = X - self.frame[[f"xref_{s}" for s in STATE_NAMES]].to_numpy(dtype=float)
+            U = U - self.frame[[f"uref_{s}" for s in names]].to_numpy(dtype=float)
+        if input_delay_frames:
+            U = np.vstack([np.zeros((input_delay_frames, U.shape[1])), U[:-input_delay_frames]])
+        return t, X, U
+
+
+def collect(
+    point: TrimPoint,
+    excitation: np.ndarray,
+    behaviour_gain: np.ndarray | None = None,
+    envelope: Envelope | None = None,
+    description: dict[str, Any] | None = None,
+    reference: bool = False,
+) -> Streams:
+    """Fly the 6-DOF from ``point`` with ``u_k = excitation[k] - K_b x_k`` and log every frame.
+
+    With ``reference`` an unexcited twin flight is logged too (``xref_*``, ``uref_*``).
+    """
+    streams = _fly(point, excitation, behaviour_gain, envelope, description)
+    if not reference:
+        return streams
+    twin = _fly(point, np.zeros_like(excitation), behaviour_gain, envelope, description)
+    count = min(len(streams.frame), len(twin.frame))
+    frame = streams.frame.iloc[:count].copy()
+    names = streams.metadata["input_names"]
+    for s in STATE_NAMES:
+        frame[f"xref_{s}"] = twin.frame[f"x_{s}"].to_numpy()[:count]
+    for s in names:
+        frame[f"uref_{s}"] = twin.frame[f"u_{s}"].to_numpy()[:count]
+    meta = {
+        **streams.metadata,
+        "n_frames": count,
+        "duration_s": count * point.dt,
+        "reference": "unexcited twin flight: same trim and behaviour policy, no excitation",
+        "reference_termination": twin.termination,
+    }
+    if twin.termination != "completed" and streams.termination == "completed":
+        meta["termination"] = f"reference flight: {twin.termination}"
+    return Streams(frame=frame, metadata=meta)
+
+
+def _fly(
+    point: TrimPoint,
+    excitation: np.ndarray,
+    behaviour_gain: np.ndarray | None,
+    envelope: Envelope | None,
+    description: dict[str, Any] | None,
+) -> Streams:
+    """One logged flight."""
+    sim = restore(point)
+    coords = paper_coordinates(point, sim.profile)
+    envelope = envelope or Envelope(alpha_max_deg=sim.profile.alpha_max_deg)
+    n_frames, m = _check_excitation(excitation, coords)
+    K_b = _check_gain(behaviour_gain, coords)
+    io = PlantIO(sim, coords)
+    extra = [sim.prop(p).get for p in EXTRA_RAW if sim.has(p)]
+    extra_names = [p for p in EXTRA_RAW if sim.has(p)]
+    log = _Log(n_frames, coords, extra_names)
+    x, u_cmd, u_app = np.zeros(coords.n), np.zeros(m), np.zeros(m)
+    termination = "completed"
+    agl, alpha = sim.prop("position/h-agl-ft").get, sim.prop("aero/alpha-deg").get
+    for k in range(n_frames):
+        io.read_state(x)
+        reason = envelope.violation(x, alpha(), agl())
+        if reason:
+            termination = f"{reason} at t = {sim.time:.3f} s"
+            break
+        np.subtract(excitation[k], K_b @ x, out=u_cmd)
+        io.write_command(u_cmd)
+        log.raw_state[k] = io.read_raw_state()
+        sim.run()
+        io.read_applied(u_app)
+        log.store(k, k * sim.dt, x, u_cmd, u_app, io.read_raw_positions(), extra)
+    frame = log.frame()
+    meta = _metadata(point, coords, sim.dt, termination, len(frame), K_b, description)
+    return Streams(frame=frame, metadata=meta)
+
+
+class _Log:
+    """Preallocated per-frame arrays; turned into a DataFrame once, after the loop."""
+
+    def __init__(self, n_frames: int, coords: PaperCoordinates, extra_names: list[str]) -> None:
+        self.coords = coords
+        self.extra_names = extra_names
+        self.t = np.zeros(n_frames)
+        self.x = np.zeros((n_frames, coords.n))
+        self.u_cmd = np.zeros((n_frames, coords.m))
+        self.u_app = np.zeros((n_frames, coords.m))
+        self.raw_state = np.zeros((n_frames, len(STATE_PROPERTIES)))
+        self.raw_pos = np.zeros((n_frames, coords.m))
+        self.raw_extra = np.zeros((n_frames, len(extra_names)))
+        self.count = 0
+
+    def store(self, k, t, x, u_cmd, u_app, raw_pos, extra) -> None:  # noqa: ANN001
+        """Record frame k (no allocation beyond the row copies)."""
+        self.t[k] = t
+        self.x[k] = x
+        self.u_cmd[k] = u_cmd
+        self.u_app[k] = u_app
+        self.raw_pos[k] = raw_pos
+        for i, get in enumerate(extra):
+            self.raw_extra[k, i] = get()
+        self.count = k + 1
+
+    def frame(self) -> pd.DataFrame:
+        """The logged frames as a DataFrame."""
+        n, c = self.count, self.coords
+        cols: dict[str, np.ndarray] = {"t": self.t[:n]}
+        for i, s in enumerate(STATE_NAMES):
+            cols[f"x_{s}"] = self.x[:n, i]
+        for j, s in enumerate(c.input_names):
+            cols[f"u_{s}"] = self.u_app[:n, j]
+        for j, s in enumerate(c.input_names):
+            cols[f"ucmd_{s}"] = self.u_cmd[:n, j]
+        for i, p in enumerate(STATE_PROPERTIES):
+            cols[f"raw_{p}"] = self.raw_state[:n, i]
+        for j, p in enumerate(c.position_properties):
+            cols[f"raw_{p}"] = self.raw_pos[:n, j]
+        for i, p in enumerate(self.extra_names):
+            cols[f"raw_{p}"] = self.raw_extra[:n, i]
+        return pd.DataFrame(cols)
+
+
+def _check_excitation(excitation: np.ndarray, coords: PaperCoordinates) -> tuple[int, int]:
+    if excitation.ndim != 2 or excitation.shape[1] != coords.m:
+        raise AftcError(
+            f"excitation must be (frames, {coords.m}) for inputs {coords.input_names}, "
+            f"got {excitation.shape}"
+        )
+    if not np.all(np.isfinite(excitation)):
+        raise AftcError("excitation has non-finite values")
+    return excitation.shape
+
+
+def _check_gain(gain: np.ndarray | None, coords: PaperCoordinates) -> np.ndarray:
+    if gain is None:
+        return np.zeros((coords.m, coords.n))
+    gain = np.asarray(gain, dtype=float)
+    if gain.shape != (coords.m, coords.n) or not np.all(np.isfinite(gain)):
+        raise AftcError(f"behaviour gain must be finite ({coords.m}, {coords.n}), got {gain.shape}")
+    return gain
+
+
+def package_versions() -> dict[str, str]:
+    """Versions of the packages that shape a result."""
+    out = {"python": platform.python_version()}
+    for pkg in ("aftc-jsb", "jsbsim", "numpy", "scipy", "pandas", "pyarrow", "control"):
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            out[pkg] = "not installed"
+    return out
+
+
+def _metadata(point, coords, dt, termination, n_frames, K_b, description) -> dict[str, Any]:  # noqa: ANN001
+    return {
+        "aircraft": point.aircraft,
+        "trim_point": point.to_dict(),
+        "coordinates": coords.to_dict(),
+        "dt": dt,
+        "n_frames": n_frames,
+        "duration_s": n_frames * dt,
+        "termination": termination,
+        "state_names": list(STATE_NAMES),
+        "input_names": list(coords.input_names),
+        "units": coords.units(),
+        "learner_input": "u_* = applied positions (actuator outputs); the one logged at frame k "
+        "acts over [t_k+1, t_k+2) (JSBSim integrates before computing forces)",
+        "behaviour_gain": K_b.tolist(),
+        "excitation": description or {},
+        "versions": package_versions(),
+    }
+
+
+def save(streams: Streams, directory: str | Path) -> Path:
+    """Write ``streams.parquet`` and ``streams.json`` into ``directory`` atomically."""
+    out = Path(directory)
+    write_atomic(out / STREAMS_FILE, lambda tmp: streams.frame.to_parquet(tmp, index=False))
+    write_json_atomic(out / SIDECAR_FILE, streams.metadata)
+    return out
+
+
+def load(directory: str | Path) -> Streams:
+    """Read streams written by :func:`save` (or a Parquet file with its sidecar beside it)."""
+    path = Path(directory)
+    folder = path if path.is_dir() else path.parent
+    parquet = path if path.suffix == ".parquet" else folder / STREAMS_FILE
+    sidecar = folder / SIDECAR_FILE
+    for f in (parquet, sidecar):
+        if not f.is_file():
+            raise AftcError(f"streams file {f} not found")
+    try:
+        frame = pd.read_parquet(parquet)
+        meta = json.loads(sidecar.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise AftcError(f"cannot read streams in {folder}: {exc}") from None
+    return Streams(frame=frame, metadata=meta)
+
+
+def to_dict_spec(obj: Any) -> dict[str, Any]:
+    """A dataclass (e.g. an excitation spec) as a plain dict for the sidecar."""
+    return asdict(obj) if hasattr(obj, "__dataclass_fields__") else dict(obj)

@@ -1,0 +1,39 @@
+"""Run metrics on hand-made logs with known answers."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from aftc_jsb.analysis.metrics import plant_summary, settling_time
+
+
+def test_settling_time_is_the_last_exit_from_the_band() -> None:
+    t = np.arange(0, 10, 0.1)
+    x = np.where(t < 4.0, 1.0, 0.01)
+    assert settling_time(t, x, 2.0, band=0.05) == pytest.approx(2.0)  # 4.0 - onset 2.0
+    assert settling_time(t, np.ones_like(t), 0.0, band=0.05) is None
+
+
+def _log(n: int = 1200, dt: float = 1 / 120) -> pd.DataFrame:
+    t = np.arange(n) * dt
+    cols = {"t": t}
+    for s in ("dv", "dalpha", "dq", "dtheta", "dh"):
+        cols[f"p.x_{s}"] = np.exp(-t)
+    cols["p.ucmd_de"] = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)  # chatters every frame
+    cols["p.sat_de"] = np.arange(n) < n // 4
+    cols["p.k4_hat"] = np.linspace(1, 2, n)
+    cols["p.k5_hat"] = np.linspace(1, 3, n)
+    return pd.DataFrame(cols)
+
+
+def test_summary_figures() -> None:
+    s = plant_summary(_log(), "p", ("de",), onset=5.0, termination="completed", dt=1 / 120)
+    dv = s["states"]["dv"]
+    assert dv["max_before_fault"] == pytest.approx(1.0)
+    assert dv["max_after_fault"] == pytest.approx(np.exp(-5.0), rel=1e-9)
+    de = s["inputs"]["de"]
+    assert de["saturated_fraction"] == pytest.approx(0.25)
+    assert de["total_variation_per_s"] == pytest.approx(2.0 * 1199 / 10.0, rel=1e-9)
+    assert s["k5_hat"]["max"] == pytest.approx(3.0)
