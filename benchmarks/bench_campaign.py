@@ -1,4 +1,4 @@
-"""Benchmark of aftc_jsb.analysis.campaign.core: throughput (runs/s) on 1 and 2 process-pool workers and the
+"""Benchmark of campaigns: throughput (runs/s) on 1 and 2 process-pool workers and the
 speed-up, measured side by side (alternating, best of --repeat) on one campaign.
 
 Run: python benchmarks/bench_campaign.py [--runs 32] [--duration 20] [--plant 6dof]
