@@ -1,0 +1,112 @@
+"""Shared input checks and TOML reading: each failure is one AftcError naming its cause."""
+
+from __future__ import annotations
+
+import math
+import numbers
+import tomllib
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from aftc_jsb.errors import AftcError
+
+
+def read_toml(path: str | Path, what: str = "file") -> dict[str, Any]:
+    """A TOML file as a dict; a missing, unreadable or malformed file is one AftcError."""
+    p = Path(path)
+    if not p.is_file():
+        raise AftcError(f"{what} {p} not found")
+    try:
+        return tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise AftcError(f"{p}: not valid TOML: {exc}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise AftcError(f"{p}: cannot read: {exc}") from None
+
+
+def check_keys(where: str, given: Iterable[str], allowed: Iterable[str]) -> None:
+    """Refuse keys outside ``allowed``, naming them and the allowed ones."""
+    allowed = list(allowed)
+    unknown = sorted(set(given) - set(allowed))
+    if unknown:
+        raise AftcError(
+            f"{where}: unknown key(s) {', '.join(unknown)} (allowed: {', '.join(allowed)})"
+        )
+
+
+def require_keys(where: str, given: Mapping[str, Any], required: Iterable[str]) -> None:
+    """Refuse a table missing any of ``required``."""
+    missing = [k for k in required if k not in given]
+    if missing:
+        raise AftcError(f"{where}: missing key(s) {', '.join(missing)}")
+
+
+def finite(name: str, value: Any) -> float:
+    """A finite real number (bools refused)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise AftcError(f"{name} must be a real number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise AftcError(f"{name} must be finite, got {v}")
+    return v
+
+
+def positive(name: str, value: Any) -> float:
+    """A finite number > 0."""
+    v = finite(name, value)
+    if v <= 0.0:
+        raise AftcError(f"{name} must be > 0, got {v}")
+    return v
+
+
+def nonnegative(name: str, value: Any) -> float:
+    """A finite number >= 0."""
+    v = finite(name, value)
+    if v < 0.0:
+        raise AftcError(f"{name} must be >= 0, got {v}")
+    return v
+
+
+def integer(name: str, value: Any, minimum: int | None = None) -> int:
+    """An integer (bools and floats refused), optionally >= ``minimum``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise AftcError(f"{name} must be an integer, got {value!r}")
+    v = int(value)
+    if minimum is not None and v < minimum:
+        raise AftcError(f"{name} must be >= {minimum}, got {v}")
+    return v
+
+
+def matrix(name: str, value: Any, shape: tuple[int | None, int | None] | None = None) -> np.ndarray:
+    """A finite, non-empty 2-D float array, optionally of ``shape`` (None: any size)."""
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise AftcError(f"{name} must be a real matrix: {e}") from None
+    if a.ndim != 2 or a.size == 0:
+        raise AftcError(f"{name} must be a non-empty 2-D matrix, got shape {a.shape}")
+    if shape is not None:
+        rows, cols = shape
+        if (rows is not None and a.shape[0] != rows) or (cols is not None and a.shape[1] != cols):
+            want = f"{'?' if rows is None else rows}x{'?' if cols is None else cols}"
+            raise AftcError(f"{name} must be {want}, got {a.shape[0]}x{a.shape[1]}")
+    if not np.all(np.isfinite(a)):
+        raise AftcError(f"{name} must be finite (it has NaN or infinite entries)")
+    return a
+
+
+def vector(name: str, value: Any, length: int | None = None) -> np.ndarray:
+    """A finite 1-D float array, optionally of ``length``."""
+    try:
+        a = np.array(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise AftcError(f"{name} must be a list of numbers: {e}") from None
+    if a.ndim != 1 or (length is not None and a.shape[0] != length):
+        want = f"length {length}" if length is not None else "one dimension"
+        raise AftcError(f"{name} must be a vector of {want}, got shape {a.shape}")
+    if not np.all(np.isfinite(a)):
+        raise AftcError(f"{name} must be finite (it has NaN or infinite entries)")
+    return a
