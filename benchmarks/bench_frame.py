@@ -21,7 +21,7 @@ from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.runner import _Loop, resolve_gains, run
 from aftc_jsb.plant.trim import restore
 from aftc_jsb.scenario.parse import load_scenario
-from aftc_jsb.sysid.streams import Envelope
+from aftc_jsb.plant.envelope import Envelope
 
 
 def bare_frame(bundle: ModelBundle, frames: int) -> float:

@@ -11,9 +11,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from aftc_jsb.errors import AftcError
 from aftc_jsb.paper import STATE_LABELS, STATE_NAMES, STATE_UNITS  # noqa: F401 (re-exported)
@@ -31,6 +33,66 @@ STATE_PROPERTIES: tuple[str, ...] = (
     "position/h-sl-ft",
     "position/distance-from-start-lat-mt",
 )
+# The raw vector the state transform reads: STATE_PROPERTIES in order, then AGL.
+RAW_VT, RAW_ALPHA, RAW_Q, RAW_THETA, RAW_H, RAW_S = range(len(STATE_PROPERTIES))
+RAW_AGL = len(STATE_PROPERTIES)
+RAW_SIZE = RAW_AGL + 1
+# The trim-offsets vector (PaperCoordinates.offsets).
+OFF_VT0, OFF_ALPHA0, OFF_THETA0, OFF_H0, OFF_TAN_GAMMA0 = range(5)
+OFF_SIZE = 5
+# A trim-schedule table (rows along the path, TT_X or TT_U, N_STATES): x and u offsets.
+TT_X, TT_U = 0, 1
+N_STATES = len(STATE_NAMES)
+
+
+@njit(cache=True)
+def paper_state(raw: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> None:
+    """x = [dv, dalpha, dq, dtheta, dh] (m/s, deg, deg/s, deg, m; erratum 9) from JSBSim values.
+
+    dh is the height error from the straight glide path through the trim point.
+    """
+    out[0] = raw[RAW_VT] * FT_TO_M - offsets[OFF_VT0]
+    out[1] = raw[RAW_ALPHA] - offsets[OFF_ALPHA0]
+    out[2] = raw[RAW_Q] * RAD_TO_DEG
+    out[3] = raw[RAW_THETA] - offsets[OFF_THETA0]
+    out[4] = raw[RAW_H] * FT_TO_M - (offsets[OFF_H0] + raw[RAW_S] * offsets[OFF_TAN_GAMMA0])
+
+
+@njit(cache=True)
+def schedule_offsets(
+    table: np.ndarray, ds: float, s: float, out_x: np.ndarray, out_u: np.ndarray
+) -> None:
+    """The local trim's x and u offsets at along-track distance ``s`` (linear, held at ends)."""
+    last = table.shape[0] - 1
+    f = min(max(s / ds, 0.0), last - 1e-6)
+    i = int(f)
+    w = f - i
+    for c in range(out_x.shape[0]):
+        out_x[c] = (1.0 - w) * table[i, TT_X, c] + w * table[i + 1, TT_X, c]
+    for c in range(out_u.shape[0]):
+        out_u[c] = (1.0 - w) * table[i, TT_U, c] + w * table[i + 1, TT_U, c]
+
+
+def schedule_table(
+    schedule: TrimSchedule | None, input_names: tuple[str, ...]
+) -> tuple[float, np.ndarray]:
+    """(step ds in m, table) of a trim schedule for :func:`schedule_offsets`.
+
+    Without a schedule: ds = 0 (the frame skips the lookup) and a zero table.
+    """
+    m = len(input_names)
+    if m > N_STATES:
+        raise AftcError(f"at most {N_STATES} inputs are supported, got {m}")
+    if schedule is None:
+        return 0.0, np.zeros((2, 2, N_STATES))
+    s = np.asarray(schedule.distance_m, dtype=float)
+    table = np.zeros((len(s), 2, N_STATES))
+    table[:, TT_X, 0] = schedule.dv
+    table[:, TT_X, 1] = schedule.dalpha
+    table[:, TT_X, 3] = schedule.dtheta
+    for j, name in enumerate(input_names):
+        table[:, TT_U, j] = schedule.inputs[name]
+    return float(s[1] - s[0]), table
 
 
 @dataclass(frozen=True)
@@ -73,13 +135,16 @@ class PaperCoordinates:
         return asdict(self)
 
     # --- state ---------------------------------------------------------------
+    @cached_property
+    def offsets(self) -> np.ndarray:
+        """The trim offsets as the vector :func:`paper_state` reads (OFF_* layout)."""
+        return np.array(
+            [self.vt0_mps, self.alpha0_deg, self.theta0_deg, self.h0_m, self.tan_gamma0]
+        )
+
     def state_from_raw(self, raw: np.ndarray, out: np.ndarray) -> np.ndarray:
         """x from the values of STATE_PROPERTIES (in that order), written into ``out``."""
-        out[0] = raw[0] * FT_TO_M - self.vt0_mps
-        out[1] = raw[1] - self.alpha0_deg
-        out[2] = raw[2] * RAD_TO_DEG
-        out[3] = raw[3] - self.theta0_deg
-        out[4] = raw[4] * FT_TO_M - (self.h0_m + raw[5] * self.tan_gamma0)
+        paper_state(raw, self.offsets, out)
         return out
 
     def initial_condition(self, x: np.ndarray) -> dict[str, float]:
@@ -217,26 +282,16 @@ class PlantIO:
 
 
 class _ScheduleTable:
-    """Piecewise-linear lookup of a TrimSchedule by along-track distance, no allocation."""
+    """Lookup of a TrimSchedule by along-track distance (:func:`schedule_offsets`)."""
 
     def __init__(self, schedule: TrimSchedule, coords: PaperCoordinates) -> None:
-        self.s = np.array(schedule.distance_m)
-        self.ds = self.s[1] - self.s[0]
-        zeros = np.zeros(len(self.s))
-        self.states = np.stack([schedule.dv, schedule.dalpha, zeros, schedule.dtheta, zeros], 1)
-        self.inputs = np.stack([schedule.inputs[n] for n in coords.input_names], 1)
-        self.state_offset = np.zeros(self.states.shape[1])
-        self.input_offset = np.zeros(self.inputs.shape[1])
+        self.ds, self.table = schedule_table(schedule, coords.input_names)
+        self.state_offset = np.zeros(N_STATES)
+        self.input_offset = np.zeros(coords.m)
 
     def locate(self, s: float) -> None:
         """Set the offsets for along-track distance ``s`` (held at the ends)."""
-        f = min(max(s / self.ds, 0.0), len(self.s) - 1.000001)
-        i = int(f)
-        w = f - i
-        np.multiply(self.states[i], 1.0 - w, out=self.state_offset)
-        self.state_offset += w * self.states[i + 1]
-        np.multiply(self.inputs[i], 1.0 - w, out=self.input_offset)
-        self.input_offset += w * self.inputs[i + 1]
+        schedule_offsets(self.table, self.ds, s, self.state_offset, self.input_offset)
 
 
 def _checked_vector(v: np.ndarray, size: int, name: str) -> np.ndarray:

@@ -19,12 +19,19 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from aftc_jsb.errors import AftcError
 
 FAULT_KINDS = ("loss", "outage", "stuck", "hardover", "float", "rate_limit", "position_limit")
 STUCK_KINDS = ("constant", "ramp", "sine", "table")
 LAYER_KINDS = ("loss", "outage", "stuck")  # expressible by eq. 17 on any plant
+
+
+@njit(cache=True)
+def faulted_input(u: float, ref: float, rho: float, sigma: float, u_d: float) -> float:
+    """u_c = ref + rho (u - ref) + sigma u_d: eq. 17 for one actuator, about ``ref``."""
+    return ref + rho * (u - ref) + sigma * u_d
 
 
 @dataclass(frozen=True)
@@ -169,7 +176,7 @@ class FaultSet:
     ) -> np.ndarray:
         """u_c = ref + rho (u - ref) + sigma u_d per input (eq. 17 about ``ref``), no allocation."""
         for j in range(len(out)):
-            out[j] = ref[j] + rho[j] * (u[j] - ref[j]) + sigma[j] * u_d[j]
+            out[j] = faulted_input(u[j], ref[j], rho[j], sigma[j], u_d[j])
         return out
 
     def reference_deviation(self, trim_positions: Sequence[float]) -> np.ndarray:

@@ -18,7 +18,6 @@ that drift to first order, and is what identification and learning use.
 from __future__ import annotations
 
 import json
-import math
 import platform
 from dataclasses import asdict, dataclass, field
 from importlib import metadata
@@ -37,44 +36,13 @@ from aftc_jsb.plant.coords import (
     PlantIO,
     paper_coordinates,
 )
+from aftc_jsb.plant.envelope import Envelope
 from aftc_jsb.plant.trim import TrimPoint, restore
 
 STREAMS_FILE = "streams.parquet"
 JSBSIM_INPUT_DELAY_FRAMES = 1  # a position computed in run() k is integrated in run() k+1
 SIDECAR_FILE = "streams.json"
 EXTRA_RAW = ("position/h-agl-ft", "propulsion/engine[0]/n2", "propulsion/engine[0]/thrust-lbs")
-
-
-@dataclass(frozen=True)
-class Envelope:
-    """Where a data-collection or closed-loop run may go; leaving it stops the run."""
-
-    max_abs_dv_mps: float = 20.0
-    max_abs_dalpha_deg: float = 6.0
-    max_abs_dtheta_deg: float = 15.0
-    max_abs_dh_m: float = 150.0
-    min_agl_ft: float = 50.0
-    alpha_max_deg: float = 15.0
-
-    def violation(self, x: np.ndarray, alpha_deg: float, agl_ft: float) -> str | None:
-        """Why (x, alpha, AGL) is outside the envelope, or None."""
-        if not (np.all(np.isfinite(x)) and math.isfinite(alpha_deg)):
-            return "non-finite state"
-        if agl_ft < self.min_agl_ft:
-            return f"ground proximity: {agl_ft:.0f} ft AGL < {self.min_agl_ft:g} ft"
-        if alpha_deg > self.alpha_max_deg:
-            return f"stall margin: alpha {alpha_deg:.1f} deg > {self.alpha_max_deg:g} deg"
-        limits = (
-            self.max_abs_dv_mps,
-            self.max_abs_dalpha_deg,
-            None,
-            self.max_abs_dtheta_deg,
-            self.max_abs_dh_m,
-        )
-        for name, value, limit in zip(STATE_NAMES, x, limits, strict=True):
-            if limit is not None and abs(value) > limit:
-                return f"envelope: |{name}| = {abs(value):.2f} > {limit:g}"
-        return None
 
 
 @dataclass

@@ -13,7 +13,7 @@ from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.runner import run, save_run
 from aftc_jsb.scenario.parse import load_scenario, parse_scenario, scenarios_dir
-from aftc_jsb.sysid.streams import Envelope
+from aftc_jsb.plant.envelope import Envelope
 
 
 @pytest.fixture(scope="module")
