@@ -8,10 +8,10 @@ Reported per worker count: end to end (pool start, warm-up, runs, table; no figu
 execution phase alone (workers already warm), and the mean time of one run inside a worker.
 A serial in-process loop over the same runs gives the per-run cost without any pool.
 
-Workers run with one BLAS thread (aftc_jsb.campaign.limit_blas_threads): with OpenBLAS's
-default of one thread per core, an idle BLAS thread spins after every call, so each run kept
-a second core busy (user time twice the wall time) and two workers gained nothing (speed-up
-0.8-1.0 on this 2-core machine before the limit, 1.7-2.0 after).
+Workers run with one BLAS thread (aftc_jsb.analysis.campaign.limit_blas_threads, through
+threadpoolctl): with OpenBLAS's default of one thread per core, an idle BLAS thread spins after
+every call, so each run kept a second core busy (user time twice the wall time) and two workers
+gained nothing (speed-up 0.8-1.0 on this 2-core machine before the limit, 1.7-2.0 after).
 
 The machine's own parallel capacity is measured alongside: a pure-Python loop in 1 and in 2
 processes at once (no JSBSim, no pool, nothing shared). On a virtual machine whose host is
@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from aftc_jsb.analysis.campaign.core import (
+from aftc_jsb.analysis.campaign import (
     CampaignSpec,
     execute_run,
     expand,

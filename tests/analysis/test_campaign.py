@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import json
+import re
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -12,8 +13,8 @@ from typing import Any
 import pandas as pd
 import pytest
 
-from aftc_jsb.analysis.campaign.core import (
-    Progress,
+from aftc_jsb.analysis.campaign import (
+    RunProgress,
     comparable,
     expand,
     format_key_path,
@@ -236,15 +237,44 @@ def test_random_sampling_is_seeded_per_parameter() -> None:
     assert [r.parameters["seed"] for r in runs[:200]] == [r.parameters["seed"] for r in runs[200:]]
 
 
-def test_progress_reports_done_failures_and_eta() -> None:
-    stream = io.StringIO()
-    bar = Progress(4, "demo", stream=stream)
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_reports_done_failures_and_eta(monkeypatch: pytest.MonkeyPatch) -> None:
+    stream = _Terminal()
+    monkeypatch.setattr("sys.stderr", stream)
+    bar = RunProgress(4, "demo", mininterval=0)
     for failed in (False, True, False, False):
         bar.update(failed)
     bar.close()
-    lines = stream.getvalue().splitlines()
-    assert "campaign demo: 2/4 done, 1 failed" in lines[1] and "ETA" in lines[1]
-    assert lines[-1].startswith("campaign demo: 4/4 done, 1 failed")
+    lines = [ln.strip() for ln in stream.getvalue().split("\r") if ln.strip()]
+    eta = r"\[\d\d:\d\d<\d\d:\d\d"  # [elapsed<remaining
+    two = [ln for ln in lines if "2/4" in ln]
+    assert two and two[0].startswith("campaign demo") and "1 failed" in two[0]
+    assert re.search(eta, two[0])
+    assert "4/4" in lines[-1] and "1 failed" in lines[-1]
+    assert (bar.done, bar.failed) == (4, 1)
+
+
+def test_progress_is_silent_when_piped_or_quiet(monkeypatch: pytest.MonkeyPatch) -> None:
+    from aftc_jsb import progress
+
+    piped = io.StringIO()
+    monkeypatch.setattr("sys.stderr", piped)
+    bar = RunProgress(2, "demo", mininterval=0)
+    bar.update(False)
+    bar.close()
+    assert piped.getvalue() == ""
+    terminal = _Terminal()
+    monkeypatch.setattr("sys.stderr", terminal)
+    monkeypatch.setattr(progress, "_quiet", False)
+    progress.set_quiet(True)
+    bar = RunProgress(2, "demo", mininterval=0)
+    bar.update(True)
+    bar.close()
+    assert terminal.getvalue() == ""
 
 
 # --- running ---------------------------------------------------------------------------------
@@ -317,7 +347,7 @@ def test_blas_threads_can_be_limited_in_a_worker() -> None:
 
     code = (
         "import numpy as np, scipy.linalg\n"
-        "from aftc_jsb.analysis.campaign.core import limit_blas_threads\n"
+        "from aftc_jsb.analysis.campaign import limit_blas_threads\n"
         "changed = limit_blas_threads(1)\n"
         "a = np.random.default_rng(0).normal(size=(50, 50))\n"
         "assert np.allclose(a @ np.linalg.inv(a), np.eye(50))\n"
@@ -328,11 +358,30 @@ def test_blas_threads_can_be_limited_in_a_worker() -> None:
     assert int(out.stdout.strip()) >= 1  # numpy's and scipy's own OpenBLAS on this platform
 
 
+def test_campaign_modules_leave_the_matplotlib_backend_alone(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    code = (
+        "import matplotlib\n"
+        "matplotlib.use('svg')\n"
+        "import aftc_jsb.analysis.campaign as c\n"
+        "from aftc_jsb.analysis.campaign import backends, keypaths, plots, run, spec, table\n"
+        "s = c.parse_spec({'base': 'fault-loss', 'grid': {'faults[0].rho': [0.2, 0.4]}})\n"
+        "df = c.build_table(s, c.expand(s), {})\n"
+        f"c.plot_campaign(df, s, {str(tmp_path / 'c.png')!r})\n"
+        "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend()\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert (tmp_path / "c.png").stat().st_size > 1000
+
+
 def _crash_on_r0001(task: dict[str, Any]) -> dict[str, Any]:
     """execute_run, except that run r0001 kills its worker process (as a JSBSim crash would)."""
     import os
 
-    from aftc_jsb.analysis.campaign import core as campaign
+    from aftc_jsb.analysis.campaign import backends as campaign
 
     if task["run_id"] == "r0001":
         os._exit(3)
@@ -342,7 +391,7 @@ def _crash_on_r0001(task: dict[str, Any]) -> dict[str, Any]:
 def test_a_worker_crash_fails_only_its_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     import multiprocessing
 
-    from aftc_jsb.analysis.campaign import core as campaign
+    from aftc_jsb.analysis.campaign import backends as campaign
 
     if "fork" not in multiprocessing.get_all_start_methods():
         pytest.skip("needs the fork start method (the patched worker function is inherited)")

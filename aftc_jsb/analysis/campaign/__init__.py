@@ -1,0 +1,95 @@
+"""Campaigns: many runs of one base scenario over a parameter grid and/or seeded random samples,
+executed in parallel (a local process pool or a Dask cluster), collected into one table.
+
+A campaign spec is a TOML file::
+
+    name = "loss-severity"
+    base = "fault-loss"          # shipped scenario name, or a path relative to this file
+    plant = "both"               # 6dof | linear | both
+    seed = 0                     # seeds the random samples (same seed, same samples)
+    duration_s = 30.0            # optional: overrides the base scenario's duration
+
+    [overrides]                  # optional: set before expanding (may create keys)
+    "disturbances.wind.turbulence_severity" = 3
+
+    [grid]                       # full factorial, last key varying fastest
+    "faults[0].rho" = [0.25, 0.5, 0.75]
+    "faults[0].onset_s" = [5.0, 15.0]
+
+    [random]                     # n samples, each crossed with every grid point
+    n = 8
+    "initial.x0[1]" = { uniform = [-1.5, 1.5] }   # also normal = [mu, sigma],
+    "disturbances.wind.seed" = { integers = [1, 1000] }   # integers = [lo, hi] (inclusive),
+    "faults[0].kind" = { choice = ["loss", "outage"] }    # choice = [...]
+
+    [plot]                       # optional: what campaign.png shows
+    metric = "6dof.dh.rms_after_fault"
+    x = "faults[0].rho"
+    y = "faults[0].onset_s"
+
+Key paths address the scenario's TOML: table keys joined by dots, list items by ``[i]``. Grid and
+random paths must exist in the base scenario (after the overrides) and keep the kind of value
+found there (number, string, boolean, list, table). A malformed spec stops at once with an
+:class:`AftcError` naming the file and the key; a combination the scenario validation rejects
+becomes a failed row whose error is that validation message.
+
+Outputs in the campaign folder: ``summary.parquet`` and ``summary.csv`` (one row per run, sorted
+by run id; only ``wall_s`` varies between identical campaigns), ``campaign.png``,
+``campaign.json`` (spec, counts, back end, timing, versions) and, with ``save_logs``,
+``runs/<run id>/`` (the runner's log, summary and figures, or ``error.txt``).
+
+Modules: :mod:`.spec` (the spec language and expansion), :mod:`.keypaths` (key paths into a
+scenario), :mod:`.backends` (worker, process pool, Dask), :mod:`.table` (the summary table),
+:mod:`.plots` (``campaign.png``), :mod:`.run` (:func:`run_campaign`).
+"""
+
+from aftc_jsb.analysis.campaign.backends import (
+    default_start_method,
+    execute_run,
+    limit_blas_threads,
+    warm_up,
+)
+from aftc_jsb.analysis.campaign.keypaths import format_key_path, parse_key_path
+from aftc_jsb.analysis.campaign.plots import default_metric, plot_campaign
+from aftc_jsb.analysis.campaign.run import RunProgress, run_campaign
+from aftc_jsb.analysis.campaign.spec import (
+    CampaignSpec,
+    Distribution,
+    PlotSettings,
+    RunSpec,
+    expand,
+    load_spec,
+    parse_spec,
+    sample_random,
+)
+from aftc_jsb.analysis.campaign.table import (
+    build_table,
+    comparable,
+    flatten_summary,
+    metric_columns,
+)
+
+__all__ = [
+    "CampaignSpec",
+    "Distribution",
+    "PlotSettings",
+    "RunProgress",
+    "RunSpec",
+    "build_table",
+    "comparable",
+    "default_metric",
+    "default_start_method",
+    "execute_run",
+    "expand",
+    "flatten_summary",
+    "format_key_path",
+    "limit_blas_threads",
+    "load_spec",
+    "metric_columns",
+    "parse_key_path",
+    "parse_spec",
+    "plot_campaign",
+    "run_campaign",
+    "sample_random",
+    "warm_up",
+]

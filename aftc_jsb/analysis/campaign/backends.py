@@ -1,0 +1,339 @@
+"""Where the runs execute: one run in a worker (:func:`execute_run`, never raises), worker
+start-up (one BLAS thread, Ctrl-C left to the parent, a short warm-up run), a local process
+pool that survives worker crashes, and a Dask cluster.
+
+Tasks and results are plain dicts (JSBSim objects are not picklable); a task holds
+``run_id``, ``scenario`` (the raw dict), ``plant``, ``source`` and ``log_dir``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import copy
+import importlib
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
+from typing import Any
+
+from threadpoolctl import ThreadpoolController
+
+from aftc_jsb.atomic import write_text_atomic
+from aftc_jsb.errors import AftcError
+
+BLAS_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+Task = dict[str, Any]
+Result = dict[str, Any]
+OnResult = Callable[[Result], None]
+
+_BUNDLES: dict[str, Any] = {}
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception's message on one line (its type name if it has none)."""
+    text = " ".join(str(exc).split())
+    return text or type(exc).__name__
+
+
+def failed_result(task: Task, error: str) -> Result:
+    """The result of a run that did not come back from its worker."""
+    return {"run_id": task["run_id"], "status": "failed", "error": error, "summary": None}
+
+
+# ---------------------------------------------------------------------------------------------
+# inside a worker
+
+
+def _bundle(directory: Path) -> Any:
+    """The model bundle, opened once per worker process."""
+    from aftc_jsb.learning.bundle import ModelBundle
+
+    key = str(directory.resolve())
+    if key not in _BUNDLES:
+        _BUNDLES[key] = ModelBundle.open(directory)
+    return _BUNDLES[key]
+
+
+def execute_run(task: Task) -> Result:
+    """Validate and fly one run; never raises: failures come back as ``status = "failed"``.
+
+    ``task`` holds plain data only: ``run_id``, ``scenario`` (the raw dict), ``plant``,
+    ``source`` and ``log_dir`` (None or a folder to save the run in).
+    """
+    from aftc_jsb.analysis.metrics import run_summary
+    from aftc_jsb.loop.runner import fault_onset
+    from aftc_jsb.runner import run, save_run
+    from aftc_jsb.scenario.parse import parse_scenario
+
+    t0 = time.perf_counter()
+    out: Result = {"run_id": task["run_id"], "status": "failed", "error": None, "summary": None}
+    log_dir = Path(task["log_dir"]) if task.get("log_dir") else None
+    try:
+        scenario = parse_scenario(
+            task["scenario"], source=task.get("source", ""), default_name=task["run_id"]
+        )
+        result = run(scenario, plant=task["plant"], bundle=_bundle(scenario.models_dir()))
+        out["summary"] = run_summary(
+            result.log,
+            result.plants,
+            scenario.input_names,
+            fault_onset(scenario),
+            result.terminations,
+            float(result.info["dt"]),
+        )
+        out["status"] = "ok"
+        if log_dir is not None:
+            try:
+                save_run(result, log_dir)
+            except Exception as exc:  # the run itself is fine
+                out["error"] = f"log not saved: {type(exc).__name__}: {one_line(exc)}"
+    except AftcError as exc:
+        out["error"] = one_line(exc)
+    except Exception as exc:
+        out["error"] = f"{type(exc).__name__}: {one_line(exc)}"
+    if log_dir is not None and out["status"] == "failed":
+        with contextlib.suppress(OSError):
+            write_text_atomic(log_dir / "error.txt", out["error"] + "\n")
+    out["wall_s"] = time.perf_counter() - t0
+    return out
+
+
+def limit_blas_threads(n: int = 1) -> list[str]:
+    """Set the thread count of every BLAS loaded in this process (numpy's and scipy's own
+    copies) through threadpoolctl; returns the paths of the libraries changed.
+
+    Needed in forked workers: the environment variables are read when OpenBLAS loads, which
+    happened in the parent. An idle OpenBLAS thread spins after each call, so with the default
+    (one thread per core) every run keeps a second core busy and workers only compete."""
+    blas = ThreadpoolController().select(user_api="blas")
+    blas.limit(limits=n)
+    return [str(lib["filepath"]) for lib in blas.info()]
+
+
+def warm_up(scenario: dict[str, Any] | None = None, plant: str = "both") -> int:
+    """Pay a worker's one-time costs (imports, compiled-kernel loading, first JSBSim load) with a
+    0.1 s fault-free run of ``scenario``, so that they do not land on the first real run.
+    Errors are ignored: the real runs report them. Returns the process id."""
+    from aftc_jsb.runner import run
+    from aftc_jsb.scenario.parse import parse_scenario
+
+    if scenario is not None:
+        raw = copy.deepcopy(scenario)
+        raw["duration_s"] = 0.1
+        raw.pop("faults", None)
+        if isinstance(raw.get("law"), dict):
+            raw["law"].pop("R_switch", None)
+        with contextlib.suppress(Exception):
+            sc = parse_scenario(raw, source="warm-up", default_name="warm-up")
+            run(sc, plant=plant, bundle=_bundle(sc.models_dir()))
+    return os.getpid()
+
+
+def _warm_worker(*warm: Any) -> int:
+    """Worker warm-up: the imports, one BLAS thread in every library now loaded, a short run."""
+    importlib.import_module("aftc_jsb.runner")  # loads scipy's OpenBLAS too
+    with contextlib.suppress(Exception):
+        limit_blas_threads(1)
+    return warm_up(*warm)
+
+
+def _init_worker() -> None:
+    """Worker start-up: leave Ctrl-C to the parent, one BLAS thread per process."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    for name in BLAS_ENV:
+        os.environ.setdefault(name, "1")
+    with contextlib.suppress(Exception):
+        limit_blas_threads(1)
+
+
+# ---------------------------------------------------------------------------------------------
+# the local process pool
+
+
+def default_start_method() -> str:
+    """``fork`` where available and the process is single-threaded (fast start), else spawn."""
+    methods = multiprocessing.get_all_start_methods()
+    if "fork" in methods and sys.platform.startswith("linux") and threading.active_count() == 1:
+        return "fork"
+    return "spawn"
+
+
+@contextlib.contextmanager
+def _single_thread_blas_env() -> Iterator[None]:
+    """BLAS/OpenMP thread counts of 1 in the environment the workers are started with."""
+    saved = {k: os.environ.get(k) for k in BLAS_ENV}
+    for k in BLAS_ENV:
+        os.environ.setdefault(k, "1")
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+def _start_pool(ctx: Any, n: int, warm: tuple[Any, ...]) -> ProcessPoolExecutor:
+    """A pool of ``n`` started, warmed-up workers (BLAS single-threaded, Ctrl-C left to the
+    parent)."""
+    if ctx.get_start_method() == "fork":  # children inherit the imports
+        importlib.import_module("aftc_jsb.analysis.metrics")
+        importlib.import_module("aftc_jsb.runner")
+    with _single_thread_blas_env():
+        pool = ProcessPoolExecutor(max_workers=n, mp_context=ctx, initializer=_init_worker)
+        try:
+            for fut in [pool.submit(_warm_worker, *warm) for _ in range(n)]:
+                fut.result()
+        except Exception as exc:  # BrokenProcessPool: the workers cannot even start
+            pool.shutdown(wait=True, cancel_futures=True)
+            hint = ""
+            if ctx.get_start_method() != "fork":
+                hint = (
+                    " (with spawn, a script must call run_campaign under if __name__ == '__main__')"
+                )
+            raise AftcError(
+                f"campaign worker processes failed to start: {type(exc).__name__}: "
+                f"{one_line(exc)}{hint}"
+            ) from None
+    return pool
+
+
+def _drain(
+    pool: ProcessPoolExecutor, pending: deque[Task], limit: int, on_result: OnResult
+) -> list[Task]:
+    """Feed ``pending`` to ``pool`` (at most ``limit`` in flight) until done or the pool breaks;
+    returns the runs that were in flight when it broke (empty if it did not)."""
+    inflight: dict[Future, Task] = {}
+    while pending or inflight:
+        while pending and len(inflight) < limit:
+            task = pending.popleft()
+            try:
+                inflight[pool.submit(execute_run, task)] = task
+            except BrokenProcessPool:
+                pending.appendleft(task)
+                return list(inflight.values())
+        done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+        lost = []
+        for fut in done:
+            task = inflight.pop(fut)
+            try:
+                res = fut.result()
+            except BrokenProcessPool:
+                lost.append(task)
+                continue
+            except Exception as exc:  # e.g. a result that does not unpickle
+                res = failed_result(task, f"{type(exc).__name__}: {one_line(exc)}")
+            on_result(res)
+        if lost:
+            return lost + list(inflight.values())
+    return []
+
+
+def run_pool(
+    tasks: list[Task],
+    workers: int,
+    start_method: str,
+    on_result: OnResult,
+    timing: dict[str, float],
+) -> None:
+    """Run on a local process pool, at most two runs per worker in flight.
+
+    If a worker dies (a crash inside JSBSim), the runs that were in flight are retried one by
+    one in a fresh single-worker pool, so only a run that crashes by itself is marked failed;
+    the rest of the campaign goes on in a new pool.
+    """
+    ctx = multiprocessing.get_context(start_method)
+    warm = (tasks[0]["scenario"], tasks[0]["plant"]) if tasks else ()
+    pending = deque(tasks)
+    t0 = time.perf_counter()
+    stalls = 0
+    while pending:
+        before = len(pending)
+        pool = _start_pool(ctx, workers, warm)
+        timing.setdefault("pool_start_s", time.perf_counter() - t0)
+        try:
+            lost = _drain(pool, pending, 2 * workers, on_result)
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        stalls = stalls + 1 if not lost and len(pending) == before else 0
+        if stalls >= 2:
+            raise AftcError("campaign worker processes keep dying before taking a run")
+        for task in lost:
+            single = _start_pool(ctx, 1, warm)
+            try:
+                if _drain(single, deque([task]), 1, on_result):
+                    on_result(failed_result(task, "worker process died during this run"))
+            finally:
+                single.shutdown(wait=True, cancel_futures=True)
+    timing["execute_s"] = time.perf_counter() - t0
+
+
+# ---------------------------------------------------------------------------------------------
+# Dask
+
+
+def _dask_client(scheduler: Any) -> tuple[Any, bool]:
+    """A ``distributed.Client`` for ``scheduler`` and whether it is ours to close."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise AftcError(
+            "a Dask scheduler needs dask.distributed: pip install 'aftc-jsb[cluster]'"
+        ) from None
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    if isinstance(scheduler, str):
+        try:
+            return Client(scheduler, timeout="20s"), True
+        except (OSError, TimeoutError, ValueError) as exc:
+            raise AftcError(
+                f"cannot connect to the Dask scheduler {scheduler}: {one_line(exc)}"
+            ) from None
+    if hasattr(scheduler, "scheduler_address"):
+        return Client(scheduler), True
+    raise AftcError(
+        f"scheduler must be an address, a distributed.Client or a cluster, "
+        f"not {type(scheduler).__name__}"
+    )
+
+
+def run_dask(
+    tasks: list[Task], scheduler: Any, on_result: OnResult, timing: dict[str, float]
+) -> str:
+    """Run on a Dask cluster: an address, a ``distributed.Client`` or a cluster object.
+
+    Returns the back end's label (``dask <scheduler address>``)."""
+    t0 = time.perf_counter()
+    client, own = _dask_client(scheduler)
+    from distributed import as_completed
+
+    label = f"dask {client.scheduler.address}"
+    if tasks:
+        with contextlib.suppress(Exception):
+            client.run(_warm_worker, tasks[0]["scenario"], tasks[0]["plant"])
+    timing["pool_start_s"] = time.perf_counter() - t0
+    futures = {}
+    try:
+        futures = {client.submit(execute_run, t, pure=False): t for t in tasks}
+        for fut in as_completed(list(futures)):
+            task = futures[fut]
+            try:
+                on_result(fut.result())
+            except Exception as exc:  # KilledWorker, lost connection, ...
+                on_result(failed_result(task, f"dask: {type(exc).__name__}: {one_line(exc)}"))
+    finally:
+        if futures:
+            client.cancel(list(futures))
+        if own:
+            client.close()
+    timing["execute_s"] = time.perf_counter() - t0
+    return label

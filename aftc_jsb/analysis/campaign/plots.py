@@ -1,0 +1,199 @@
+"""``campaign.png``: a key metric over the campaign, drawn on a ``matplotlib.figure.Figure``
+(no pyplot, the user's backend left alone) and written atomically."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from aftc_jsb.atomic import write_atomic
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from aftc_jsb.analysis.campaign.spec import CampaignSpec
+
+
+@dataclass(frozen=True)
+class _Panel:
+    """What one figure shows: the metric's values and which runs failed or stopped early."""
+
+    fig: Figure
+    ax: Axes
+    df: pd.DataFrame
+    spec: CampaignSpec
+    metric: str
+    values: np.ndarray
+    ok: np.ndarray
+    stopped: np.ndarray
+
+
+def default_metric(spec: CampaignSpec) -> str:
+    """``6dof.final_norm`` (or ``linear.final_norm`` on a linear-only campaign)."""
+    return f"{spec.plants[0]}.final_norm"
+
+
+def plot_campaign(df: pd.DataFrame, spec: CampaignSpec, path: str | Path) -> Path:
+    """A key metric over the campaign: heatmap (2-D grid), line (1-D grid), scatter (random).
+
+    Failed runs are marked with a red x, runs whose plant stopped early (ground, envelope,
+    divergence) with open markers, or with a triangle if the metric has no value."""
+    from matplotlib.figure import Figure
+
+    metric = spec.plot.metric or default_metric(spec)
+    x = spec.plot.x or (spec.parameters[0] if spec.parameters else None)
+    y = spec.plot.y
+    if y is None and spec.plot.x is None and len(spec.grid) >= 2:
+        y = list(spec.grid)[1]
+    v = (
+        pd.to_numeric(df[metric], errors="coerce").astype("float64").to_numpy()
+        if metric in df.columns
+        else np.full(len(df), np.nan)
+    )
+    ok = (df["status"] == "ok").to_numpy()
+    term = df.get(f"{metric.split('.')[0]}.termination")
+    stopped = ok & (term != "completed").to_numpy() if term is not None else np.zeros_like(ok)
+    fig = Figure(figsize=(7.5, 5.0))
+    panel = _Panel(fig, fig.subplots(), df, spec, metric, v, ok, stopped)
+    if x is not None and y is not None and x in spec.grid and y in spec.grid:
+        _heatmap(panel, x, y)
+    elif x is not None:
+        _points(panel, x, y if y is not None and x not in spec.grid else None)
+    panel.ax.set_title(
+        f"campaign {spec.name}: {metric}\n{len(df)} runs: {int((~ok).sum())} failed, "
+        f"{int(stopped.sum())} stopped early (base {Path(spec.base).stem})"
+    )
+    fig.tight_layout()
+    return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
+
+
+def _numeric(values: Sequence[Any]) -> bool:
+    return all(isinstance(v, int | float) and not isinstance(v, bool) for v in values)
+
+
+def _axis(column: pd.Series, levels: list[Any] | None) -> tuple[np.ndarray, list[str] | None]:
+    """Positions of a parameter's values; tick labels when they are not numbers."""
+    values = list(column)
+    if _numeric(values):
+        return np.array(values, dtype=float), None
+    keys = [json.dumps(v) for v in (levels if levels is not None else values)]
+    order = list(dict.fromkeys(keys if levels is not None else sorted(keys)))
+    labels = [json.loads(k) if isinstance(json.loads(k), str) else k for k in order]
+    return np.array([order.index(json.dumps(v)) for v in values], dtype=float), labels
+
+
+def _cells(p: _Panel, x: str, y: str) -> tuple[np.ndarray, list[list[str]]]:
+    """Mean of the metric per grid cell and each cell's note (value, failed, stopped)."""
+    xs, ys = p.spec.grid[x], p.spec.grid[y]
+    ix = np.array([[json.dumps(a) for a in xs].index(json.dumps(b)) for b in p.df[x]])
+    iy = np.array([[json.dumps(a) for a in ys].index(json.dumps(b)) for b in p.df[y]])
+    cells = np.full((len(ys), len(xs)), np.nan)
+    notes = [["" for _ in xs] for _ in ys]
+    ok, v = p.ok, p.values
+    for j in range(len(ys)):
+        for i in range(len(xs)):
+            cell = (ix == i) & (iy == j)
+            good = cell & ok & np.isfinite(v)
+            if good.any():
+                cells[j, i] = float(v[good].mean())
+            extra = []
+            if (cell & ~ok).any():
+                extra.append(f"{int((cell & ~ok).sum())} failed")
+            if (cell & p.stopped).any():
+                extra.append(f"{int((cell & p.stopped).sum())} stopped")
+            value = f"{cells[j, i]:.3g}" if np.isfinite(cells[j, i]) else ""
+            notes[j][i] = "\n".join([value, *extra]).strip()
+    return cells, notes
+
+
+def _heatmap(p: _Panel, x: str, y: str) -> None:
+    """Mean of the metric per grid cell, with counts of failed and stopped runs."""
+    xs, ys = p.spec.grid[x], p.spec.grid[y]
+    cells, notes = _cells(p, x, y)
+    ax = p.ax
+    image = ax.imshow(cells, origin="lower", aspect="auto", cmap="viridis")
+    p.fig.colorbar(image, ax=ax, label=p.metric + (" (mean)" if p.spec.random else ""))
+    finite = cells[np.isfinite(cells)]
+    mid = (finite.min() + finite.max()) / 2 if finite.size else 0.0
+    for j in range(len(ys)):
+        for i in range(len(xs)):
+            dark = not np.isfinite(cells[j, i]) or cells[j, i] < mid
+            colour = "w" if dark and np.isfinite(cells[j, i]) else "k"
+            ax.text(i, j, notes[j][i], ha="center", va="center", fontsize=8, color=colour)
+    ax.set_xticks(range(len(xs)), [str(a) for a in xs])
+    ax.set_yticks(range(len(ys)), [str(a) for a in ys])
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+
+
+def _runs(p: _Panel, pos: np.ndarray, colour: str | None) -> dict[str, Any]:
+    """Scatter the completed and the stopped-early runs; returns the marker style to reuse."""
+    v, ax = p.values, p.ax
+    finite = np.isfinite(v)
+    done, late = p.ok & ~p.stopped & finite, p.stopped & finite
+    kw: dict[str, Any] = {"s": 24}
+    if colour is not None and _numeric(list(p.df[colour])):
+        c = p.df[colour].to_numpy(dtype=float)
+        ckw = {**kw, "vmin": np.nanmin(c), "vmax": np.nanmax(c), "cmap": "viridis"}
+        sc = ax.scatter(pos[done], v[done], c=c[done], label="completed", **ckw)
+        if late.any():
+            ax.scatter(pos[late], v[late], c=c[late], marker="D", label="stopped early", **ckw)
+        p.fig.colorbar(sc, ax=ax, label=colour)
+    else:
+        ax.scatter(pos[done], v[done], color="C0", label="completed", **kw)
+        if late.any():
+            ax.scatter(
+                pos[late], v[late], facecolors="none", edgecolors="C1", label="stopped early", **kw
+            )
+    return kw
+
+
+def _points(p: _Panel, x: str, colour: str | None) -> None:
+    """Metric against one parameter: every run, the per-level mean for a grid parameter."""
+    from matplotlib.ticker import MaxNLocator
+
+    spec, v, ax, ok = p.spec, p.values, p.ax, p.ok
+    pos, labels = _axis(p.df[x], spec.grid.get(x))
+    finite = np.isfinite(v)
+    done = ok & ~p.stopped & finite
+    kw = _runs(p, pos, colour)
+    if x in spec.grid and (spec.random or len(spec.grid) > 1):
+        levels = np.unique(pos)
+        means = [
+            float(v[done & (pos == q)].mean()) if (done & (pos == q)).any() else np.nan
+            for q in levels
+        ]
+        ax.plot(levels, means, "-", color="0.3", lw=1.2, label="mean of completed runs")
+    elif x in spec.grid:
+        order = np.argsort(pos[done])
+        ax.plot(pos[done][order], v[done][order], "-", color="C0", lw=1.2)
+    bottom = float(np.nanmin(v[finite])) if finite.any() else 0.0
+    no_value = ok & ~finite
+    if no_value.any():
+        ax.scatter(
+            pos[no_value],
+            np.full(no_value.sum(), bottom),
+            marker="v",
+            color="C1",
+            label="stopped, no value",
+            **kw,
+        )
+    if (~ok).any():
+        ax.scatter(
+            pos[~ok], np.full((~ok).sum(), bottom), marker="x", color="C3", label="failed", **kw
+        )
+    if labels is not None:
+        ax.set_xticks(range(len(labels)), labels)
+    elif all(float(q).is_integer() for q in pos):
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel(x)
+    ax.set_ylabel(p.metric)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)

@@ -1,0 +1,162 @@
+"""Running a campaign: expand the spec, send the runs to a back end, show progress, write the
+table, the figure and ``campaign.json`` (also when interrupted)."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from aftc_jsb.analysis.campaign.backends import (
+    Result,
+    Task,
+    default_start_method,
+    one_line,
+    run_dask,
+    run_pool,
+)
+from aftc_jsb.analysis.campaign.plots import plot_campaign
+from aftc_jsb.analysis.campaign.spec import CampaignSpec, RunSpec, expand, load_spec
+from aftc_jsb.analysis.campaign.table import build_table
+from aftc_jsb.atomic import write_atomic, write_json_atomic
+from aftc_jsb.errors import AftcError
+from aftc_jsb.progress import progress as progress_bar
+
+
+class RunProgress:
+    """Finished and failed runs on a progress bar (:func:`aftc_jsb.progress.progress`: tqdm on
+    stderr, silent when stderr is not a terminal or when quiet)."""
+
+    def __init__(self, total: int, label: str, enabled: bool = True, **kwargs: Any) -> None:
+        self.total, self.done, self.failed = total, 0, 0
+        self._bar = (
+            progress_bar(total, f"campaign {label}", unit="run", **kwargs) if enabled else None
+        )
+        if self._bar is not None:
+            self._bar.set_postfix_str("0 failed", refresh=False)
+
+    def update(self, failed: bool) -> None:
+        """One more run finished."""
+        self.done += 1
+        self.failed += int(failed)
+        if self._bar is not None:
+            if failed:
+                self._bar.set_postfix_str(f"{self.failed} failed", refresh=False)
+            self._bar.update(1)
+
+    def close(self) -> None:
+        """Remove the bar."""
+        if self._bar is not None:
+            self._bar.close()
+
+
+def _tasks(spec: CampaignSpec, runs: list[RunSpec], out: Path, save_logs: bool) -> list[Task]:
+    """The runs as plain-data tasks for the workers."""
+    return [
+        {
+            "run_id": r.run_id,
+            "scenario": r.scenario,
+            "plant": spec.plant,
+            "source": f"{spec.source or spec.name}#{r.run_id}",
+            "log_dir": str((out / "runs" / r.run_id).resolve()) if save_logs else None,
+        }
+        for r in runs
+    ]
+
+
+def run_campaign(
+    spec: str | Path | CampaignSpec,
+    out_dir: str | Path,
+    workers: int | None = None,
+    scheduler: Any = None,
+    progress: bool = True,
+    save_logs: bool = False,
+    plot: bool = True,
+    start_method: str | None = None,
+) -> pd.DataFrame:
+    """Run every combination of the campaign; write the table, the figure and campaign.json.
+
+    ``workers`` sizes the local process pool (default: the CPU count). ``scheduler`` sends the
+    runs to a Dask cluster instead (an address such as ``tcp://host:8786``, a
+    ``distributed.Client`` or a ``LocalCluster``); run its workers with one thread each. Runs
+    that fail become ``status = "failed"`` rows; Ctrl-C writes the rows done so far (the rest
+    marked ``cancelled``) and re-raises. ``progress=False`` hides the progress bar.
+    """
+    spec = spec if isinstance(spec, CampaignSpec) else load_spec(spec)
+    if workers is not None and scheduler is not None:
+        raise AftcError("workers sizes the local process pool; with a Dask scheduler leave it out")
+    if workers is not None and (isinstance(workers, bool) or workers < 1):
+        raise AftcError(f"workers must be >= 1, got {workers}")
+    out = Path(out_dir)
+    runs = expand(spec)
+    tasks = _tasks(spec, runs, out, save_logs)
+    results: dict[str, Result] = {}
+    bar = RunProgress(len(tasks), spec.name, enabled=progress)
+
+    def on_result(res: Result) -> None:
+        results[res["run_id"]] = res
+        bar.update(res["status"] != "ok")
+
+    timing: dict[str, float] = {}
+    t0 = time.perf_counter()
+    n = min(workers or os.cpu_count() or 1, len(tasks))
+    method = start_method or default_start_method()
+    backend = f"process pool ({n} worker{'s' if n > 1 else ''}, {method})"
+    try:
+        if scheduler is None:
+            run_pool(tasks, n, method, on_result, timing)
+        else:
+            backend = run_dask(tasks, scheduler, on_result, timing)
+    except KeyboardInterrupt:  # keep what was done
+        bar.close()
+        df = build_table(spec, runs, results)
+        _write_outputs(spec, df, out, backend + " (interrupted)", timing, t0, plot=False)
+        raise
+    bar.close()
+    df = build_table(spec, runs, results)
+    _write_outputs(spec, df, out, backend, timing, t0, plot)
+    return df
+
+
+def _write_outputs(
+    spec: CampaignSpec,
+    df: pd.DataFrame,
+    out: Path,
+    backend: str,
+    timing: dict[str, float],
+    t0: float,
+    plot: bool,
+) -> None:
+    """summary.parquet, summary.csv, campaign.png (if ``plot``) and campaign.json."""
+    from aftc_jsb.sysid.streams import package_versions
+
+    t1 = time.perf_counter()
+    try:
+        write_atomic(out / "summary.parquet", lambda tmp: df.to_parquet(tmp, index=False))
+        write_atomic(out / "summary.csv", lambda tmp: df.to_csv(tmp, index=False))
+        timing["write_s"] = time.perf_counter() - t1
+        if plot:
+            t2 = time.perf_counter()
+            plot_campaign(df, spec, out / "campaign.png")
+            timing["plot_s"] = time.perf_counter() - t2
+    except OSError as exc:
+        raise AftcError(f"cannot write the campaign outputs in {out}: {one_line(exc)}") from None
+    timing["total_s"] = time.perf_counter() - t0
+    status = df["status"].value_counts().to_dict()
+    info = {
+        "spec": spec.to_dict(),
+        "base_scenario": spec.base_raw,
+        "counts": {str(k): int(v) for k, v in status.items()},
+        "backend": backend,
+        "timing_s": timing,
+        "runs_per_s": len(df) / timing["execute_s"] if timing.get("execute_s") else None,
+        "versions": package_versions(),
+    }
+    try:
+        write_json_atomic(out / "campaign.json", json.loads(json.dumps(info, default=str)))
+    except OSError as exc:
+        raise AftcError(f"cannot write {out / 'campaign.json'}: {one_line(exc)}") from None

@@ -1,0 +1,105 @@
+"""The campaign's summary table: one row per run, its parameters and flattened metrics, with
+fixed column dtypes whichever runs failed."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from aftc_jsb.plant.coords import STATE_NAMES
+
+if TYPE_CHECKING:
+    from aftc_jsb.analysis.campaign.spec import CampaignSpec, RunSpec
+
+STATE_METRICS = (
+    "rms_before_fault",
+    "max_before_fault",
+    "rms_after_fault",
+    "max_after_fault",
+    "final",
+    "settling_time_after_fault_s",
+)
+INPUT_METRICS = (
+    "rms_command",
+    "max_command",
+    "effort_integral_u2",
+    "saturated_fraction",
+    "total_variation_per_s",
+)
+ESTIMATE_METRICS = ("min", "max", "final")
+ESTIMATES = ("k4_hat", "k5_hat")
+VOLATILE_COLUMNS = ("wall_s",)  # differ between otherwise identical campaigns
+
+
+def metric_columns(plants: Sequence[str], input_names: Sequence[str]) -> list[str]:
+    """The flattened per-plant metric columns, in table order."""
+    cols = []
+    for p in plants:
+        cols += [f"{p}.termination", f"{p}.t_end_s", f"{p}.converged", f"{p}.final_norm"]
+        cols += [f"{p}.{s}.{k}" for s in STATE_NAMES for k in STATE_METRICS]
+        cols += [f"{p}.{u}.{k}" for u in input_names for k in INPUT_METRICS]
+        cols += [f"{p}.{e}.{k}" for e in ESTIMATES for k in ESTIMATE_METRICS]
+    return cols
+
+
+def flatten_summary(summary: dict[str, Any]) -> dict[str, Any]:
+    """``metrics.run_summary`` output -> one flat dict of ``<plant>.<...>`` columns."""
+    row: dict[str, Any] = {}
+    for p, s in summary.items():
+        row[f"{p}.termination"] = s["termination"]
+        row[f"{p}.t_end_s"] = s["t_end_s"]
+        row[f"{p}.converged"] = bool(s["converged"])
+        finals = [s["states"][n]["final"] for n in STATE_NAMES]
+        ok = all(v is not None for v in finals)
+        row[f"{p}.final_norm"] = float(np.linalg.norm(finals)) if ok else None
+        for name in STATE_NAMES:
+            for k in STATE_METRICS:
+                row[f"{p}.{name}.{k}"] = s["states"][name][k]
+        for name, d in s["inputs"].items():
+            for k in INPUT_METRICS:
+                row[f"{p}.{name}.{k}"] = d[k]
+        for e in ESTIMATES:
+            for k in ESTIMATE_METRICS:
+                row[f"{p}.{e}.{k}"] = s[e][k]
+    return row
+
+
+def build_table(
+    spec: CampaignSpec, runs: Sequence[RunSpec], results: dict[str, dict[str, Any]]
+) -> pd.DataFrame:
+    """One row per run (sorted by run id): id, status, error, parameters, metrics, wall_s.
+
+    A run without a result is ``cancelled`` (the campaign was interrupted)."""
+    metrics = metric_columns(spec.plants, spec.input_names())
+    rows = []
+    for r in runs:
+        res = results.get(r.run_id) or {"status": "cancelled", "error": "campaign interrupted"}
+        row: dict[str, Any] = {"run_id": r.run_id, "status": res["status"], "error": res["error"]}
+        row.update(r.parameters)
+        if res.get("summary"):
+            flat = flatten_summary(res["summary"])
+            metrics += [c for c in flat if c not in metrics]
+            row.update(flat)
+        row["wall_s"] = res.get("wall_s")
+        rows.append(row)
+    columns = ["run_id", "status", "error", *spec.parameters, *metrics, "wall_s"]
+    df = pd.DataFrame.from_records(rows, columns=columns)
+    for col in metrics:  # fixed dtypes: the same table whichever runs failed (and on re-read)
+        if col.endswith(".termination"):
+            df[col] = df[col].astype("str")
+        elif col.endswith(".converged"):
+            df[col] = df[col].astype("boolean")
+        else:
+            df[col] = pd.to_numeric(df[col], errors="coerce").astype("float64")
+    df["wall_s"] = pd.to_numeric(df["wall_s"], errors="coerce").astype("float64")
+    for col in ("run_id", "status", "error"):
+        df[col] = df[col].astype("str")
+    return df.sort_values("run_id", kind="stable").reset_index(drop=True)
+
+
+def comparable(df: pd.DataFrame) -> pd.DataFrame:
+    """The table without the columns that vary between identical campaigns (wall time)."""
+    return df.drop(columns=[c for c in VOLATILE_COLUMNS if c in df.columns])
