@@ -8,7 +8,6 @@ live in ``data/scenarios/`` and can be named without the path.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ from aftc_jsb.plant.coords import STATE_NAMES
 from aftc_jsb.plant.sim import load_profile, repo_root
 from aftc_jsb.scenario.disturbances import Expression, MatchedDisturbance, Wind
 from aftc_jsb.scenario.faults import FAULT_KINDS, ActuatorFault, FaultSet, StuckValue
+from aftc_jsb.validate import check_keys, finite, integer, read_toml
 
 LAW_KINDS = ("adaptive", "lqr", "none")
 _MISSING = object()
@@ -50,6 +50,7 @@ class LawSettings:
     gamma: str
     r4: float
     r5: float
+    bound: float = 1e9  # overflow bound on k4_hat, k5_hat (a run stops when one exceeds it)
 
     def gamma_function(self) -> Expression:
         """gamma(t) as a callable (paper eq. 29: bounded, positive)."""
@@ -118,6 +119,7 @@ class Scenario:
                 "gamma": law.gamma,
                 "r4": law.r4,
                 "r5": law.r5,
+                "bound": law.bound,
             },
             "faults": self.faults.to_dict(),
             "disturbances": {**self.disturbance.to_dict(), "wind": self.wind.__dict__},
@@ -150,12 +152,7 @@ class _Section:
         hi: float = math.inf,
         strict_lo: bool = False,
     ) -> float:
-        value = self._get(key, default)
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise AftcError(f"{self.where}.{key}: expected a number, got {value!r}")
-        value = float(value)
-        if not math.isfinite(value):
-            raise AftcError(f"{self.where}.{key}: must be finite, got {value}")
+        value = finite(f"{self.where}.{key}", self._get(key, default))
         if value < lo or (strict_lo and value == lo) or value > hi:
             bound = f"> {lo:g}" if strict_lo else f"in [{lo:g}, {hi:g}]"
             raise AftcError(f"{self.where}.{key}: must be {bound}, got {value:g}")
@@ -165,10 +162,7 @@ class _Section:
         return None if key not in self.raw else self.number(key, **kw)
 
     def integer(self, key: str, default: Any = _MISSING) -> int:
-        value = self._get(key, default)
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise AftcError(f"{self.where}.{key}: expected an integer, got {value!r}")
-        return value
+        return integer(f"{self.where}.{key}", self._get(key, default))
 
     def string(self, key: str, default: Any = _MISSING, choices: tuple[str, ...] = ()) -> str:
         value = self._get(key, default)
@@ -188,7 +182,7 @@ class _Section:
         value = self._get(key, default)
         if not isinstance(value, list) or len(value) != size:
             raise AftcError(f"{self.where}.{key}: expected a list of {size} numbers, got {value!r}")
-        return tuple(_finite(v, f"{self.where}.{key}") for v in value)
+        return tuple(finite(f"{self.where}.{key}", v) for v in value)
 
     def square(self, key: str, size: int, default: Any = _MISSING) -> tuple[tuple[float, ...], ...]:
         """A matrix given as a scalar (times I), a diagonal list, or a list of rows."""
@@ -212,32 +206,24 @@ class _Section:
         return value
 
     def done(self) -> None:
-        unknown = sorted(set(self.raw) - self.used)
-        if unknown:
-            raise AftcError(f"{self.where}: unknown key(s) {', '.join(unknown)}")
-
-
-def _finite(v: Any, where: str) -> float:
-    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-        raise AftcError(f"{where}: expected finite numbers, got {v!r}")
-    return float(v)
+        check_keys(self.where, self.raw, sorted(self.used))
 
 
 def _square(value: Any, size: int, where: str) -> tuple[tuple[float, ...], ...]:
     if isinstance(value, int | float) and not isinstance(value, bool):
-        rows = (np.eye(size) * _finite(value, where)).tolist()
+        rows = (np.eye(size) * finite(where, value)).tolist()
     elif (
         isinstance(value, list)
         and len(value) == size
         and all(not isinstance(v, list) for v in value)
     ):
-        rows = np.diag([_finite(v, where) for v in value]).tolist()
+        rows = np.diag([finite(where, v) for v in value]).tolist()
     elif (
         isinstance(value, list)
         and len(value) == size
         and all(isinstance(r, list) and len(r) == size for r in value)
     ):
-        rows = [[_finite(v, where) for v in r] for r in value]
+        rows = [[finite(where, v) for v in r] for r in value]
     else:
         raise AftcError(
             f"{where}: expected a number, {size} diagonal entries or {size}x{size} rows"
@@ -271,12 +257,7 @@ def resolve_path(name_or_path: str | Path) -> Path:
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     path = resolve_path(name_or_path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise AftcError(f"{path}: not valid TOML: {exc}") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise AftcError(f"{path}: cannot read: {exc}") from None
+    raw = read_toml(path, "scenario file")
     try:
         return parse_scenario(raw, source=str(path), default_name=path.stem)
     except AftcError as exc:
@@ -292,7 +273,10 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
     seed = top.integer("seed", 0)
     ac = top.table("aircraft")
     aircraft = ac.string("name", "cvf")
-    profile = load_profile(aircraft)
+    try:
+        profile = load_profile(aircraft)
+    except AftcError as exc:
+        raise AftcError(f"{ac.where}.name: {exc}") from None
     speed = ac.number("speed_kt", profile.approach.get("speed_kt", 140.0), lo=60, hi=400)
     gamma = ac.number("gamma_deg", profile.approach.get("gamma_deg", -3.5), lo=-15, hi=15)
     alt = ac.number("altitude_ft", profile.approach.get("altitude_ft", 1000.0), lo=50, hi=4e4)
@@ -365,7 +349,11 @@ def _law(sec: _Section, m: int, duration: float) -> LawSettings:
         gamma=gamma,
         r4=sec.number("r4", 20.0, lo=0.0, strict_lo=True),
         r5=sec.number("r5", 20.0, lo=0.0, strict_lo=True),
+        bound=sec.number("bound", 1e9, lo=0.0, strict_lo=True),
     )
+    for name in ("k4_hat0", "k5_hat0"):
+        if getattr(settings, name) > settings.bound:
+            raise AftcError(f"{sec.where}.{name}: exceeds law.bound = {settings.bound:g}")
     sec.done()
     return settings
 
@@ -443,7 +431,7 @@ def _disturbances(
         isinstance(F_raw, list) and all(isinstance(r, list) for r in F_raw)
     ):
         raise AftcError(f"{sec.where}.F: expected a list of rows")
-    F = [[_finite(v, f"{sec.where}.F") for v in r] for r in F_raw] if F_raw else None
+    F = [[finite(f"{sec.where}.F", v) for v in r] for r in F_raw] if F_raw else None
     matched = MatchedDisturbance.build(m, G, F, w, where=sec.where)
     ws = sec.table("wind")
     wind = Wind(

@@ -1,0 +1,344 @@
+"""The per-frame loop of both plants. Time-only terms are tabulated before it
+(:mod:`aftc_jsb.loop.tables`); per frame only JSBSim property reads/writes and one compiled
+call (:func:`aftc_jsb.loop.kernel.frame`) run, into preallocated arrays named in
+:mod:`aftc_jsb.loop.layout`."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+import numpy as np
+
+from aftc_jsb.loop import kernel
+from aftc_jsb.loop.equations import LAW_ADAPTIVE, LAW_EXTERNAL, divergence_message
+from aftc_jsb.loop.law import ControlLaw
+from aftc_jsb.loop.layout import (
+    EST_DIVERGED,
+    EST_K4,
+    EST_K5,
+    EST_NORM,
+    FLAG_LINEAR,
+    FLAG_SIX,
+    FT_HI,
+    FT_LO,
+    FT_RHO,
+    FT_SIGMA,
+    FT_UD,
+    IO_CMD,
+    IO_DIST,
+    IO_POS,
+    IO_RAW,
+    IO_ROWS,
+    IO_WIDTH,
+    LINEAR_LIMIT,
+    P_BOUND,
+    P_CMD_PATH,
+    P_DS,
+    P_DT,
+    P_EPS,
+    P_LIMITS,
+    P_OFFSETS,
+    P_R4,
+    P_R5,
+    P_SIZE,
+    P_TERRAIN_FT,
+    PLANT_LINEAR,
+    PLANT_SIX,
+    W_EST,
+    W_ROWS,
+    W_U,
+    W_X,
+    check_inputs,
+)
+from aftc_jsb.loop.outputs import RunLog
+from aftc_jsb.loop.schedule import Schedule
+from aftc_jsb.loop.sixdof import SixDofPlant, deviation_limits, input_constants
+from aftc_jsb.loop.tables import emulate_jsbsim_faults, fault_tables, law_tables
+from aftc_jsb.plant.coords import (
+    N_STATES,
+    OFF_SIZE,
+    RAW_AGL,
+    RAW_ALPHA,
+    RAW_H,
+    PaperCoordinates,
+    paper_coordinates,
+    schedule_table,
+)
+from aftc_jsb.plant.envelope import (
+    LIM_SIZE,
+    STOP_DIVERGED,
+    STOP_GROUND_CONTACT,
+    STOP_NONE,
+    STOP_STATE_DIVERGED,
+    Envelope,
+    stop_message,
+)
+from aftc_jsb.plant.linear_plant import discretize
+from aftc_jsb.plant.linearize import LinearModel
+from aftc_jsb.plant.trim import TrimPoint, restore
+from aftc_jsb.scenario.expression import pack_program
+from aftc_jsb.scenario.parse import Scenario
+
+GEAR_CHECK_AGL_FT = 30.0  # weight-on-wheels is read only below this height
+ExternalLaws = dict[str, ControlLaw]
+
+
+class ClosedLoop:
+    """Both plants, frame by frame, until the end or until both stop."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        point: TrimPoint,
+        model: LinearModel,
+        schedule: Schedule | None,
+        plants: tuple[str, ...],
+        envelope: Envelope,
+        external: Callable[[], ExternalLaws] | None = None,
+    ) -> None:
+        self.scenario, self.plants, self.envelope = scenario, plants, envelope
+        self.m = m = len(scenario.input_names)
+        check_inputs(m)
+        self.dt = point.dt
+        self.frames = int(round(scenario.duration_s / self.dt))
+        self.log = RunLog(self.frames, m, scenario.input_names, self.dt)
+        self.terminations = {p: "completed" for p in plants}
+        self.alive = {p: True for p in plants}
+        self.faults = fault_tables(scenario, self.log.t, self.dt)
+        self.log.fault_table[:] = self.faults.FT[FT_RHO : FT_UD + 1]
+        self.law = law_tables(scenario, schedule, self.log.t, m)
+        self.external = external() if external else None
+        self.kind = LAW_EXTERNAL if self.external else self.law.kind
+        kernel.warm_up(m)
+        self.six = SixDofPlant(point, scenario, envelope) if "6dof" in plants else None
+        coords = self.six.coords if self.six else paper_coordinates(point)
+        self.position_trim = np.array(coords.position_trim)
+        self.ref = scenario.faults.reference_deviation(coords.position_trim)
+        sim = self.six.sim if self.six else restore(point)
+        self.limits = deviation_limits(sim, coords.position_trim)
+        self.FT_lin = (
+            emulate_jsbsim_faults(
+                scenario, self.faults, sim, self.position_trim, self.ref, self.log.t
+            )
+            if "linear" in plants
+            else self.faults.FT
+        )
+        self.position_scale = np.array(coords.position_per_unit)
+        self.layer_on = self.six is not None and not self.six.layer.on_command_path
+        self.six_on, self.lin_on = "6dof" in plants, "linear" in plants
+        self._x_prev = np.zeros((2, N_STATES))  # x at each plant's last external compute
+        self._pack(scenario, model, coords)
+
+    # ------------------------------------------------------------------ set-up
+
+    def _pack(self, scenario: Scenario, model: LinearModel, coords: PaperCoordinates) -> None:
+        """The packed arrays the frame kernel takes (layout.py), and views into them."""
+        six, m = self.six, self.m
+        self.FT = np.ascontiguousarray(np.stack([self.faults.FT, self.FT_lin]))
+        self.P = self._parameters(coords)
+        self.CI = input_constants(coords, self.ref)
+        self.IO = np.zeros((IO_ROWS, IO_WIDTH))
+        self.pos = self.IO[IO_POS, :m]
+        self.commands = self.IO[IO_CMD : IO_DIST + 1].reshape(-1)  # a view: the writes' source
+        ds, self.TT = schedule_table(six.schedule if six else None, scenario.input_names)
+        self.P[P_DS] = ds
+        self.W = np.zeros((2, W_ROWS, N_STATES))
+        adaptive = self.law.kind == LAW_ADAPTIVE  # other laws have no estimates to log
+        for p in (PLANT_SIX, PLANT_LINEAR):
+            self.W[p, W_X] = scenario.x0
+            self.W[p, W_EST, EST_K4] = scenario.law.k4_hat0 if adaptive else math.nan
+            self.W[p, W_EST, EST_K5] = scenario.law.k5_hat0 if adaptive else math.nan
+        disc = discretize(model.a, model.b, self.dt)
+        self.PG = np.ascontiguousarray(np.hstack([disc.Phi, disc.Gamma]))
+        self.G = pack_program(tuple(g.source for g in scenario.disturbance.G))
+        self.args = (
+            self.law.M_tab, self.law.seg, self.law.gam, self.FT, self.P, self.CI, self.IO,
+            self.TT, self.W, self.log.LL, self.PG, self.G,
+        )  # fmt: skip
+
+    def _parameters(self, coords: PaperCoordinates) -> np.ndarray:
+        """The parameter vector P (P_* layout)."""
+        law = self.scenario.law
+        P = np.zeros(P_SIZE)
+        P[P_OFFSETS : P_OFFSETS + OFF_SIZE] = coords.offsets
+        P[P_LIMITS : P_LIMITS + LIM_SIZE] = self.envelope.limits()
+        P[P_CMD_PATH] = 1.0 if (self.six and self.six.layer.on_command_path) else 0.0
+        P[P_EPS], P[P_R4], P[P_R5], P[P_BOUND] = law.eps, law.r4, law.r5, law.bound
+        P[P_DT] = self.dt
+        P[P_TERRAIN_FT] = self.six.terrain_ft if self.six else 0.0
+        return P
+
+    def injection_note(self) -> str:
+        """Where the faults were injected."""
+        if self.six is None:
+            return "linear plant only"
+        if self.six.layer.on_command_path:
+            return "command path (aircraft has no FCS fault layer)"
+        return "FCS fault layer (before each actuator)"
+
+    # ------------------------------------------------------------------ the loop
+
+    def run(self) -> int:
+        """Every frame until the end or until both plants stop; returns frames logged."""
+        k, count = 0, self.frames
+        step = self._frame_external if self.external else self._frame
+        try:
+            for k in range(self.frames):
+                if not step(k):
+                    count = k + 1
+                    break
+        except KeyboardInterrupt:
+            for p in self.plants:
+                if self.alive[p]:
+                    self.terminations[p] = f"interrupted at t = {k * self.dt:.3f} s"
+            count = k
+        if self.six_on and count > 0:  # the last frame's log and estimates
+            self._read_positions()
+            self._six_after(count - 1)
+        if self.limits is not None:
+            lo = np.maximum(self.limits[0], self.FT_lin[FT_LO])
+            hi = np.minimum(self.limits[1], self.FT_lin[FT_HI])
+            self.log.mark_saturation(lo, hi, self.position_trim, self.position_scale)
+        return count
+
+    def _read_positions(self) -> None:
+        self.pos[:] = [get() for get in self.six.pos_get]
+
+    def _read_state(self) -> None:
+        self.IO[IO_RAW, :RAW_AGL] = [get() for get in self.six.raw_get]
+
+    def _six_after(self, k: int) -> None:
+        """Log frame k of the 6-DOF and advance its estimates (its step has run)."""
+        kernel.six_after(
+            k, self.kind, self.law.gam[k], self.P, self.CI, self.FT[PLANT_SIX], self.pos,
+            self.W[PLANT_SIX], self.log.LL[PLANT_SIX],
+        )  # fmt: skip
+
+    def _ground_contact(self) -> bool:
+        agl = self.IO[IO_RAW, RAW_H] - self.six.terrain_ft
+        return agl < GEAR_CHECK_AGL_FT and self.six.ground_contact()
+
+    def _frame(self, k: int) -> bool:
+        """One frame of both plants; False once neither flies."""
+        six_on = self.six_on
+        if six_on:
+            self._read_state()
+            if k > 0:
+                self._read_positions()
+            if self._ground_contact():
+                if k > 0:
+                    self._six_after(k - 1)
+                self._stop("6dof", STOP_GROUND_CONTACT, k)
+                six_on = False
+        flags = (FLAG_SIX if six_on else 0) | (FLAG_LINEAR if self.lin_on else 0)
+        code, big = kernel.frame(k, flags, self.kind, *self.args)
+        if code != STOP_NONE:
+            self._stop("6dof", code, k)
+        elif six_on:
+            self._write_and_step(k)
+        if self.lin_on:
+            self._check_linear(k, big)
+        return self.six_on or self.lin_on
+
+    def _check_linear(self, k: int, big: float) -> None:
+        if big > LINEAR_LIMIT:
+            self._stop("linear", STOP_STATE_DIVERGED, k + 1)
+        elif self.W[PLANT_LINEAR, W_EST, EST_DIVERGED]:
+            self._stop("linear", STOP_DIVERGED, k + 1)
+
+    def _write_and_step(self, k: int) -> None:
+        """The 6-DOF's side of frame k after the kernel: fault layer (on the frames it
+        changes), command and disturbance properties, gust start, JSBSim's step."""
+        six = self.six
+        if self.layer_on and (self.faults.changed[k] or k in self.faults.malfunction_frames):
+            self._six_fault_layer(k)
+        values = self.commands.tolist()
+        for setter, base, j in six.writes:
+            setter(base + values[j])
+        if k == six.gust_frame:
+            six.sim.set_many(six.gust_settings)
+        six.step()
+
+    def _frame_external(self, k: int) -> bool:
+        """One frame with a Python ControlLaw per plant (the slow path of ``run(law=...)``)."""
+        t = k * self.dt
+        six_on = self.six_on and self._external_six(k, t)
+        lin_on = self.lin_on
+        if lin_on:
+            self._external_compute("linear", PLANT_LINEAR, t)
+        flags = (FLAG_SIX if six_on else 0) | (FLAG_LINEAR if lin_on else 0)
+        big = kernel.frame_external(k, flags, *self.args)
+        if six_on:
+            self._write_and_step(k)
+        if lin_on:
+            law = self.external["linear"]
+            law.advance(t, self._x_prev[PLANT_LINEAR], self.dt)
+            if big > LINEAR_LIMIT:
+                self._stop("linear", STOP_STATE_DIVERGED, k + 1)
+            elif law.diverged:
+                self._stop("linear", STOP_DIVERGED, k + 1)
+        return self.six_on or self.lin_on
+
+    def _external_six(self, k: int, t: float) -> bool:
+        """The 6-DOF's part of an external-law frame before the kernel; False if it stops."""
+        law = self.external["6dof"]
+        self._read_state()
+        self.IO[IO_RAW, RAW_AGL] = self.IO[IO_RAW, RAW_H] - self.six.terrain_ft
+        if k > 0:
+            self._read_positions()
+            self._six_after(k - 1)
+            law.advance((k - 1) * self.dt, self._x_prev[PLANT_SIX], self.dt)
+        if self._ground_contact():
+            code = STOP_GROUND_CONTACT
+        else:
+            code = kernel.six_state(self.IO[IO_RAW], self.P, self.TT, self.W[PLANT_SIX])
+        if code == STOP_NONE and law.diverged:
+            code = STOP_DIVERGED
+        if code != STOP_NONE:
+            self._stop("6dof", code, k)
+            return False
+        self._external_compute("6dof", PLANT_SIX, t)
+        return True
+
+    def _external_compute(self, plant: str, p: int, t: float) -> None:
+        """The Python law's u and estimates into plant p's work rows."""
+        law, S = self.external[plant], self.W[p]
+        self._x_prev[p] = S[W_X]
+        law.compute(t, self._x_prev[p], S[W_U, : self.m])
+        S[W_EST, EST_K4], S[W_EST, EST_K5] = law.k4_hat, law.k5_hat
+        S[W_EST, EST_NORM] = getattr(law, "norm_RKx", math.nan)
+
+    # ------------------------------------------------------------------ stops
+
+    def _stop(self, plant: str, code: int, k: int) -> None:
+        """Stop ``plant`` at frame k with the one message for ``code``."""
+        self.alive[plant] = False
+        self.six_on = self.alive.get("6dof", False)
+        self.lin_on = self.alive.get("linear", False)
+        reason = self._reason(plant, code)
+        self.terminations[plant] = f"{reason} at t = {k * self.dt:.3f} s"
+
+    def _reason(self, plant: str, code: int) -> str:
+        p = PLANT_SIX if plant == "6dof" else PLANT_LINEAR
+        if code == STOP_DIVERGED:
+            if self.external:
+                law = self.external[plant]
+                return law.reason or divergence_message(law.k4_hat, law.k5_hat, law_bound(law))
+            est = self.W[p, W_EST]
+            return divergence_message(est[EST_K4], est[EST_K5], self.P[P_BOUND])
+        raw = self.IO[IO_RAW]
+        return stop_message(code, self.W[p, W_X], raw[RAW_ALPHA], raw[RAW_AGL], self.envelope)
+
+    def _six_fault_layer(self, k: int) -> None:
+        """eq. 17 parameters and JSBSim malfunctions into the FCS, on the frames they change."""
+        layer, FT = self.six.layer, self.faults.FT
+        if self.faults.changed[k]:
+            layer.write(k * self.dt, FT[FT_RHO, k], FT[FT_SIGMA, k], FT[FT_UD, k])
+        if k in self.faults.malfunction_frames:
+            layer.switch_malfunctions(k * self.dt)
+
+
+def law_bound(law: ControlLaw) -> float:
+    """A law's overflow bound (infinite for laws without estimates)."""
+    return float(getattr(law, "bound", math.inf))

@@ -1,0 +1,167 @@
+"""A run's outputs: the preallocated per-frame log, its DataFrame, and the files of a run
+(``log.parquet``, ``summary.json``, Figures 1-3), written atomically."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from aftc_jsb.analysis.figures import figure_estimates, figure_inputs, figure_states
+from aftc_jsb.analysis.metrics import run_summary
+from aftc_jsb.atomic import write_atomic, write_json_atomic
+from aftc_jsb.loop.layout import (
+    FT_RHO,
+    FT_SIGMA,
+    FT_UD,
+    LOG_DIST,
+    LOG_EST,
+    LOG_K4,
+    LOG_K5,
+    LOG_NORM,
+    LOG_POS,
+    LOG_ROWS,
+    LOG_SAT,
+    LOG_U,
+    LOG_UCMD,
+    LOG_X,
+    PLANT_LINEAR,
+    PLANT_SIX,
+)
+from aftc_jsb.plant.coords import N_STATES, STATE_NAMES
+from aftc_jsb.scenario.parse import Scenario
+from aftc_jsb.sysid.streams import package_versions
+
+PLANTS = ("6dof", "linear")
+PLANT_INDEX = {"6dof": PLANT_SIX, "linear": PLANT_LINEAR}
+_ESTIMATES = (("k4_hat", LOG_K4), ("k5_hat", LOG_K5), ("norm_RKx", LOG_NORM))
+_FAULT_ROWS = (("rho", FT_RHO), ("sigma", FT_SIGMA), ("u_d", FT_UD))
+
+
+class RunLog:
+    """Preallocated per-frame arrays for both plants (layout LOG_*); a DataFrame only after
+    the loop."""
+
+    def __init__(self, frames: int, m: int, input_names: tuple[str, ...], dt: float) -> None:
+        self.input_names, self.m, self.frames = input_names, m, frames
+        self.t = np.arange(frames) * dt
+        self.LL = np.full((2, frames, LOG_ROWS, N_STATES), np.nan)
+        self.fault_table = np.full((3, frames, m), np.nan)
+
+    def frame(self, count: int) -> pd.DataFrame:
+        """The first ``count`` frames as a DataFrame with columns ``<plant>.<signal>``."""
+        cols: dict[str, Any] = {"t": self.t[:count]}
+        for plant, p in PLANT_INDEX.items():
+            L = self.LL[p, :count]
+            for i, s in enumerate(STATE_NAMES):
+                cols[f"{plant}.x_{s}"] = L[:, LOG_X, i]
+            for j, s in enumerate(self.input_names):
+                cols[f"{plant}.ucmd_{s}"] = L[:, LOG_UCMD, j]
+                cols[f"{plant}.u_{s}"] = L[:, LOG_U, j]
+                cols[f"{plant}.dist_{s}"] = L[:, LOG_DIST, j]
+            for name, row in _ESTIMATES:
+                cols[f"{plant}.{name}"] = L[:, LOG_EST, row]
+            if plant == "6dof":
+                for j, s in enumerate(self.input_names):
+                    cols[f"6dof.pos_{s}"] = L[:, LOG_POS, j]
+            for j, s in enumerate(self.input_names):
+                cols[f"{plant}.sat_{s}"] = L[:, LOG_SAT, j] > 0.5  # NaN (no limits): False
+        for j, s in enumerate(self.input_names):
+            for name, row in _FAULT_ROWS:
+                cols[f"fault.{name}_{s}"] = self.fault_table[row, :count, j]
+        return pd.DataFrame(cols)
+
+    def mark_saturation(
+        self, lo: np.ndarray, hi: np.ndarray, position_trim: np.ndarray, position_scale: np.ndarray
+    ) -> None:
+        """Saturation flags from the logs: on the 6-DOF an actuator output at its position
+        limit (nominal or fault-reduced), on the linear plant a u_c beyond those limits.
+
+        ``lo``, ``hi``: (frames, m) limits as deviations from trim.
+        """
+        m = self.m
+        with np.errstate(invalid="ignore"):
+            uc = self.LL[PLANT_LINEAR, :, LOG_U, :m]
+            sat = (uc < lo) | (uc > hi)
+            self.LL[PLANT_LINEAR, :, LOG_SAT, :m] = np.where(np.isnan(uc), np.nan, sat)
+            applied = self.LL[PLANT_SIX, :, LOG_POS, :m] * position_scale - position_trim
+            tol = 1e-6
+            sat = (applied <= lo + tol) | (applied >= hi - tol)
+            self.LL[PLANT_SIX, :, LOG_SAT, :m] = np.where(np.isnan(applied), np.nan, sat)
+
+
+@dataclass
+class RunResult:
+    """A finished (or stopped) run: the log, per-plant terminations, and what it used."""
+
+    scenario: Scenario
+    log: pd.DataFrame
+    terminations: dict[str, str]
+    plants: tuple[str, ...]
+    info: dict[str, Any]
+
+
+def fault_onset(scenario: Scenario) -> float | None:
+    """The first fault onset (the 'before/after the fault' split of the summary)."""
+    onsets = scenario.faults.onsets()
+    return onsets[0] if onsets else None
+
+
+def run_summary_dict(result: RunResult) -> dict[str, Any]:
+    """summary.json's content: scenario, run info, per-plant metrics, versions."""
+    sc = result.scenario
+    dt = float(result.info["dt"])
+    return json_safe(
+        {
+            "scenario": sc.to_dict(),
+            "info": result.info,
+            "plants": run_summary(
+                result.log, result.plants, sc.input_names, fault_onset(sc), result.terminations, dt
+            ),
+            "versions": package_versions(),
+        }
+    )
+
+
+def save_run(result: RunResult, out: str | Path) -> dict[str, Path]:
+    """Write log.parquet, summary.json and the figures into ``out`` (atomically)."""
+    out = Path(out)
+    sc = result.scenario
+    paths = {
+        "log": write_atomic(
+            out / "log.parquet", lambda tmp: result.log.to_parquet(tmp, index=False)
+        )
+    }
+    paths["summary"] = write_json_atomic(out / "summary.json", run_summary_dict(result))
+    events = sorted({*sc.faults.onsets(), *(t for t, _ in sc.law.R_switches)})
+    units = dict(zip(sc.input_names, _input_units(sc), strict=True))
+    log, plants, title = result.log, result.plants, sc.name
+    paths["fig1"] = figure_estimates(log, plants, events, title, out / "fig1_estimates.png")
+    paths["fig2"] = figure_states(log, plants, events, title, out / "fig2_states.png")
+    paths["fig3"] = figure_inputs(
+        log, plants, sc.input_names, units, events, title, out / "fig3_inputs.png"
+    )
+    return paths
+
+
+def _input_units(sc: Scenario) -> list[str]:
+    from aftc_jsb.plant.sim import load_profile
+
+    return [ch.unit for ch in load_profile(sc.aircraft).inputs]
+
+
+def json_safe(obj: Any) -> Any:
+    """NaN and infinity become null (JSON has neither)."""
+    if isinstance(obj, dict):
+        return {str(k): json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, float | np.floating):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, np.integer | np.bool_):
+        return obj.item()
+    return obj

@@ -1,0 +1,94 @@
+"""Everything of a run that depends on time only, tabulated per frame before the loop:
+eq. 17's rho, sigma, u_d, the matched F w(t), gamma(t), and the (R, K_t) segment."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from aftc_jsb.loop.equations import LAW_ADAPTIVE, LAW_KINDS, LAW_NONE
+from aftc_jsb.loop.layout import FT_FW, FT_HI, FT_LO, FT_RATE, FT_RHO, FT_ROWS, FT_SIGMA, FT_UD
+from aftc_jsb.loop.schedule import Schedule
+from aftc_jsb.plant.coords import N_STATES
+from aftc_jsb.plant.sim import Simulation
+from aftc_jsb.scenario.disturbances import MatchedDisturbance
+from aftc_jsb.scenario.parse import Scenario
+
+
+@dataclass
+class LawTables:
+    """The law's per-frame tables for the compiled frame."""
+
+    kind: int
+    M_tab: np.ndarray  # (segments, 2, m, n): K_t and R K_t per segment
+    seg: np.ndarray  # (frames,) int64: the segment of each frame
+    gam: np.ndarray  # (frames,): gamma(t_k)
+
+
+@dataclass
+class FaultTables:
+    """Eq. 17 and F w(t) per frame (FT_* rows, frames, m), and when they change."""
+
+    FT: np.ndarray
+    changed: np.ndarray  # (frames,) bool: the eq.-17 parameters differ from the last frame
+    malfunction_frames: set[int]  # frames where a JSBSim-only fault starts or ends
+
+
+def fault_tables(scenario: Scenario, t: np.ndarray, dt: float) -> FaultTables:
+    """Faults (eq. 17) and the matched F w(t) for every frame; limits left open."""
+    N, m, faults = len(t), len(scenario.input_names), scenario.faults
+    FT = np.zeros((FT_ROWS, N, m))
+    FT[FT_RHO] = 1.0
+    FT[FT_LO], FT[FT_HI], FT[FT_RATE] = -np.inf, np.inf, np.inf
+    only_w = MatchedDisturbance(w=scenario.disturbance.w, F=scenario.disturbance.F)
+    zero_x = np.zeros(N_STATES)
+    for k in range(N):
+        faults.evaluate(t[k], FT[FT_RHO, k], FT[FT_SIGMA, k], FT[FT_UD, k])
+        if only_w.active:
+            only_w.evaluate(t[k], zero_x, FT[FT_FW, k])
+    changed = np.ones(N, dtype=bool)
+    changed[1:] = np.any(np.diff(FT[: FT_UD + 1], axis=1) != 0, axis=(0, 2))
+    times = {f.onset_s for f in faults.jsbsim_only()}
+    times |= {f.end_s for f in faults.jsbsim_only() if f.end_s is not None}
+    frames = {int(round(ts / dt)) for ts in times} | {0}
+    return FaultTables(FT, changed, frames)
+
+
+def emulate_jsbsim_faults(
+    scenario: Scenario, tables: FaultTables, sim: Simulation, trim: np.ndarray, ref: np.ndarray,
+    t: np.ndarray,
+) -> np.ndarray:
+    """The linear plant's tables with JSBSim-only faults emulated on u_c: float (surface at
+    0), hardover (at the limit on the trim side), reduced position or rate limits."""
+    FT = tables.FT.copy()
+    for f in scenario.faults.jsbsim_only():
+        j = scenario.input_names.index(f.actuator)
+        ch = sim.profile.channel(f.actuator)
+        on = (t >= f.onset_s) & ((t < f.end_s) if f.end_s is not None else True)
+        if f.kind in ("float", "hardover"):
+            lo, hi = (sim.get(p) * ch.position_per_unit for p in ch.limits[:2])
+            target = 0.0 if f.kind == "float" else (hi if trim[j] >= 0 else lo)
+            FT[FT_RHO, on, j], FT[FT_SIGMA, on, j] = 0.0, 1.0
+            FT[FT_UD, on, j] = target - trim[j] - ref[j]
+        elif f.kind == "position_limit":
+            lo, hi = f.position_limits
+            FT[FT_LO, on, j], FT[FT_HI, on, j] = lo - trim[j], hi - trim[j]
+        elif f.kind == "rate_limit":
+            FT[FT_RATE, on, j] = f.rate_limit
+    return FT
+
+
+def law_tables(scenario: Scenario, schedule: Schedule | None, t: np.ndarray, m: int) -> LawTables:
+    """Law kind, the gain stack per segment, the segment of each frame, gamma(t_k)."""
+    law = scenario.law
+    gam = np.ones(len(t))
+    if schedule is None or law.kind == "none":
+        return LawTables(
+            LAW_NONE, np.zeros((1, 2, m, N_STATES)), np.zeros(len(t), dtype=np.int64), gam
+        )
+    kind = LAW_KINDS[law.kind]
+    if kind == LAW_ADAPTIVE:
+        gamma = law.gamma_function()
+        gam = np.array([gamma(float(tk)) for tk in t])
+    return LawTables(kind, schedule.gain_table(), schedule.frame_segments(t), gam)
