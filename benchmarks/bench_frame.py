@@ -18,10 +18,9 @@ import time
 from threadpoolctl import threadpool_limits
 
 from aftc_jsb.learning.bundle import ModelBundle
-from aftc_jsb.loop.runner import _Loop, resolve_gains, run
+from aftc_jsb.loop.runner import prepare_loop, run
 from aftc_jsb.plant.trim import restore
 from aftc_jsb.scenario.parse import load_scenario
-from aftc_jsb.plant.envelope import Envelope
 
 
 def bare_frame(bundle: ModelBundle, frames: int) -> float:
@@ -36,11 +35,8 @@ def bare_frame(bundle: ModelBundle, frames: int) -> float:
 
 def loop_frame(scenario, bundle, plants) -> tuple[float, int]:  # noqa: ANN001
     """Per-frame CPU time of the closed loop (set-up excluded) and the frames run."""
-    model = bundle.linear_model(scenario.linear_model)
-    gains = resolve_gains(scenario, bundle) if scenario.law.kind != "none" else None
-    loop = _Loop(
-        scenario, bundle.trim_point, model, gains, plants, Envelope(), len(scenario.input_names)
-    )
+    plant = "both" if len(plants) == 2 else plants[0]
+    loop = prepare_loop(scenario, plant, bundle)
     start = time.process_time()
     count = loop.run()
     return (time.process_time() - start) / max(count, 1), count

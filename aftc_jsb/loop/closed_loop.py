@@ -98,6 +98,7 @@ class ClosedLoop:
         external: Callable[[], ExternalLaws] | None = None,
     ) -> None:
         self.scenario, self.plants, self.envelope = scenario, plants, envelope
+        self.info: dict[str, object] = {}  # what the run used (filled by the runner)
         self.m = m = len(scenario.input_names)
         check_inputs(m)
         self.dt = point.dt
@@ -139,11 +140,13 @@ class ClosedLoop:
         self.P = self._parameters(coords)
         self.CI = input_constants(coords, self.ref)
         self.IO = np.zeros((IO_ROWS, IO_WIDTH))
+        self.raw_view = self.IO[IO_RAW, :RAW_AGL]  # the STATE_PROPERTIES values
         self.pos = self.IO[IO_POS, :m]
         self.commands = self.IO[IO_CMD : IO_DIST + 1].reshape(-1)  # a view: the writes' source
         ds, self.TT = schedule_table(six.schedule if six else None, scenario.input_names)
         self.P[P_DS] = ds
         self.W = np.zeros((2, W_ROWS, N_STATES))
+        self.lin_est = self.W[PLANT_LINEAR, W_EST]
         adaptive = self.law.kind == LAW_ADAPTIVE  # other laws have no estimates to log
         for p in (PLANT_SIX, PLANT_LINEAR):
             self.W[p, W_X] = scenario.x0
@@ -156,6 +159,9 @@ class ClosedLoop:
             self.law.M_tab, self.law.seg, self.law.gam, self.FT, self.P, self.CI, self.IO,
             self.TT, self.W, self.log.LL, self.PG, self.G,
         )  # fmt: skip
+        self._kernel = kernel.frame
+        changed = set(np.flatnonzero(self.faults.changed).tolist())
+        self.layer_frames = changed | self.faults.malfunction_frames if self.layer_on else set()
 
     def _parameters(self, coords: PaperCoordinates) -> np.ndarray:
         """The parameter vector P (P_* layout)."""
@@ -205,8 +211,10 @@ class ClosedLoop:
     def _read_positions(self) -> None:
         self.pos[:] = [get() for get in self.six.pos_get]
 
-    def _read_state(self) -> None:
-        self.IO[IO_RAW, :RAW_AGL] = [get() for get in self.six.raw_get]
+    def _read_state(self) -> list[float]:
+        values = [get() for get in self.six.raw_get]
+        self.raw_view[:] = values
+        return values
 
     def _six_after(self, k: int) -> None:
         """Log frame k of the 6-DOF and advance its estimates (its step has run)."""
@@ -215,43 +223,40 @@ class ClosedLoop:
             self.W[PLANT_SIX], self.log.LL[PLANT_SIX],
         )  # fmt: skip
 
-    def _ground_contact(self) -> bool:
-        agl = self.IO[IO_RAW, RAW_H] - self.six.terrain_ft
-        return agl < GEAR_CHECK_AGL_FT and self.six.ground_contact()
+    def _ground_contact(self, raw: list[float]) -> bool:
+        """Weight on wheels, read only near the ground (``raw``: the state values)."""
+        near = raw[RAW_H] - self.six.terrain_ft < GEAR_CHECK_AGL_FT
+        return near and self.six.ground_contact()
 
     def _frame(self, k: int) -> bool:
         """One frame of both plants; False once neither flies."""
         six_on = self.six_on
         if six_on:
-            self._read_state()
+            raw = self._read_state()
             if k > 0:
-                self._read_positions()
-            if self._ground_contact():
+                self.pos[:] = [get() for get in self.six.pos_get]
+            if self._ground_contact(raw):
                 if k > 0:
                     self._six_after(k - 1)
                 self._stop("6dof", STOP_GROUND_CONTACT, k)
                 six_on = False
         flags = (FLAG_SIX if six_on else 0) | (FLAG_LINEAR if self.lin_on else 0)
-        code, big = kernel.frame(k, flags, self.kind, *self.args)
+        code, big = self._kernel(k, flags, self.kind, *self.args)
         if code != STOP_NONE:
             self._stop("6dof", code, k)
         elif six_on:
             self._write_and_step(k)
-        if self.lin_on:
-            self._check_linear(k, big)
+        if self.lin_on and (big > LINEAR_LIMIT or self.lin_est[EST_DIVERGED]):
+            self._stop(
+                "linear", STOP_STATE_DIVERGED if big > LINEAR_LIMIT else STOP_DIVERGED, k + 1
+            )
         return self.six_on or self.lin_on
-
-    def _check_linear(self, k: int, big: float) -> None:
-        if big > LINEAR_LIMIT:
-            self._stop("linear", STOP_STATE_DIVERGED, k + 1)
-        elif self.W[PLANT_LINEAR, W_EST, EST_DIVERGED]:
-            self._stop("linear", STOP_DIVERGED, k + 1)
 
     def _write_and_step(self, k: int) -> None:
         """The 6-DOF's side of frame k after the kernel: fault layer (on the frames it
         changes), command and disturbance properties, gust start, JSBSim's step."""
         six = self.six
-        if self.layer_on and (self.faults.changed[k] or k in self.faults.malfunction_frames):
+        if k in self.layer_frames:
             self._six_fault_layer(k)
         values = self.commands.tolist()
         for setter, base, j in six.writes:
@@ -283,13 +288,13 @@ class ClosedLoop:
     def _external_six(self, k: int, t: float) -> bool:
         """The 6-DOF's part of an external-law frame before the kernel; False if it stops."""
         law = self.external["6dof"]
-        self._read_state()
-        self.IO[IO_RAW, RAW_AGL] = self.IO[IO_RAW, RAW_H] - self.six.terrain_ft
+        raw = self._read_state()
+        self.IO[IO_RAW, RAW_AGL] = raw[RAW_H] - self.six.terrain_ft
         if k > 0:
             self._read_positions()
             self._six_after(k - 1)
             law.advance((k - 1) * self.dt, self._x_prev[PLANT_SIX], self.dt)
-        if self._ground_contact():
+        if self._ground_contact(raw):
             code = STOP_GROUND_CONTACT
         else:
             code = kernel.six_state(self.IO[IO_RAW], self.P, self.TT, self.W[PLANT_SIX])

@@ -33,6 +33,7 @@ __all__ = [
     "RunResult",
     "fault_onset",
     "make_law",
+    "prepare_loop",
     "resolve_gains",
     "run",
     "run_and_save",
@@ -104,22 +105,16 @@ def make_law(scenario: Scenario, gains: LawInputs | None, m: int) -> ControlLaw:
     )
 
 
-def run(
+def prepare_loop(
     scenario: Scenario,
     plant: str = "both",
     bundle: ModelBundle | None = None,
     linear_model: str | None = None,
     envelope: Envelope | None = None,
     law: LawFactory | None = None,
-) -> RunResult:
-    """Run ``scenario`` on the 6-DOF, the linear reference, or both side by side.
-
-    ``law``: your own control law instead of the scenario's: a callable
-    ``(scenario, gains, m) -> ControlLaw`` (see :mod:`aftc_jsb.law`) called once per plant;
-    ``gains`` holds the learned K_t and R schedule. It runs in Python each frame (about
-    35 us more per frame, both plants, than the compiled built-in laws); faults,
-    disturbances, stops and outputs are the same.
-    """
+) -> ClosedLoop:
+    """Everything checked and set up for ``ClosedLoop.run()``, nothing flown yet (the
+    benchmarks time ``run()`` alone). Arguments as :func:`run`."""
     plants = {"both": PLANTS, "6dof": ("6dof",), "linear": ("linear",)}.get(plant)
     if plants is None:
         raise AftcError(f"plant must be 6dof, linear or both, not {plant!r}")
@@ -136,21 +131,39 @@ def run(
     schedule = gains.gain_schedule() if gains else None
     m = len(scenario.input_names)
     external = (lambda: {p: law(scenario, gains, m) for p in plants}) if law else None
-    with threadpool_limits(1, user_api="blas"):  # an idle OpenBLAS thread spins on a core
-        loop = ClosedLoop(
-            scenario, point, model, schedule, plants, envelope or Envelope(), external
-        )
-        count = loop.run()
-    info = {
+    loop = ClosedLoop(scenario, point, model, schedule, plants, envelope or Envelope(), external)
+    loop.info = {
         "bundle": str(bundle.directory),
         "linear_model": model.method,
         "gains": gains.gains_used if gains else [],
         "dt": point.dt,
-        "frames": count,
         "fault_injection": loop.injection_note(),
         "law": "external (Python)" if law else scenario.law.kind,
     }
-    return RunResult(scenario, loop.log.frame(count), loop.terminations, plants, info)
+    return loop
+
+
+def run(
+    scenario: Scenario,
+    plant: str = "both",
+    bundle: ModelBundle | None = None,
+    linear_model: str | None = None,
+    envelope: Envelope | None = None,
+    law: LawFactory | None = None,
+) -> RunResult:
+    """Run ``scenario`` on the 6-DOF, the linear reference, or both side by side.
+
+    ``law``: your own control law instead of the scenario's: a callable
+    ``(scenario, gains, m) -> ControlLaw`` (see :mod:`aftc_jsb.law`) called once per plant;
+    ``gains`` holds the learned K_t and R schedule. It runs in Python each frame (about
+    35 us more per frame, both plants, than the compiled built-in laws); faults,
+    disturbances, stops and outputs are the same.
+    """
+    with threadpool_limits(1, user_api="blas"):  # an idle OpenBLAS thread spins on a core
+        loop = prepare_loop(scenario, plant, bundle, linear_model, envelope, law)
+        count = loop.run()
+    info = {**loop.info, "frames": count}
+    return RunResult(scenario, loop.log.frame(count), loop.terminations, loop.plants, info)
 
 
 def run_and_save(

@@ -19,18 +19,32 @@ class DiscretePlant:
     dt: float
 
 
-def discretize(A: np.ndarray, B: np.ndarray, dt: float) -> DiscretePlant:
-    """Exact ZOH via the matrix exponential of ``[[A, B], [0, 0]] dt``."""
-    A, B = np.atleast_2d(np.asarray(A, float)), np.atleast_2d(np.asarray(B, float))
+def zoh(
+    A: np.ndarray, B: np.ndarray, dt: float, c: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Exact ZOH (Phi, Gamma, c_d) of ``x' = A x + B u + c`` over one interval dt: the matrix
+    exponential of ``[[A, B, c], [0, 0, 0]] dt``."""
+    A, B = np.atleast_2d(np.asarray(A, float)), np.asarray(B, float)
+    if B.ndim == 1:  # a single input given as a vector
+        B = B.reshape(-1, 1)
     n, m = B.shape
     if A.shape != (n, n):
         raise AftcError(f"A must be {n}x{n} to match B ({n}x{m}), got {A.shape}")
-    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B))) or dt <= 0:
-        raise AftcError("A and B must be finite and dt positive")
-    M = np.zeros((n + m, n + m))
-    M[:n, :n], M[:n, n:] = A, B
+    c = np.zeros(n) if c is None else np.asarray(c, dtype=float).reshape(n)
+    if not (np.all(np.isfinite(A)) and np.all(np.isfinite(B)) and np.all(np.isfinite(c))):
+        raise AftcError("A, B and c must be finite")
+    if not (dt > 0 and np.isfinite(dt)):
+        raise AftcError(f"dt must be positive and finite, got {dt}")
+    M = np.zeros((n + m + 1, n + m + 1))
+    M[:n, :n], M[:n, n : n + m], M[:n, -1] = A, B, c
     E = expm(M * dt)
-    return DiscretePlant(Phi=E[:n, :n].copy(), Gamma=E[:n, n:].copy(), dt=float(dt))
+    return E[:n, :n].copy(), E[:n, n : n + m].copy(), E[:n, -1].copy()
+
+
+def discretize(A: np.ndarray, B: np.ndarray, dt: float) -> DiscretePlant:
+    """The linear reference for inputs held over each frame (exact ZOH, :func:`zoh`)."""
+    Phi, Gamma, _ = zoh(A, B, dt)
+    return DiscretePlant(Phi=Phi, Gamma=Gamma, dt=float(dt))
 
 
 def simulate(plant: DiscretePlant, x0: np.ndarray, U: np.ndarray) -> np.ndarray:

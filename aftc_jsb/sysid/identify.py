@@ -31,6 +31,8 @@ from scipy.optimize import linear_sum_assignment
 
 from aftc_jsb.errors import AftcError
 from aftc_jsb.paper import INPUT_NAMES, STATE_NAMES, UNITS
+from aftc_jsb.plant.linear_plant import zoh as zoh_discretize
+from aftc_jsb.validate import matrix, positive, require_keys
 
 PAPER_STATE_NAMES = STATE_NAMES
 PAPER_INPUT_NAMES = INPUT_NAMES
@@ -111,9 +113,9 @@ class IdentifiedModel:
         """Inverse of :meth:`to_dict`; AftcError naming a missing or malformed field."""
         if not isinstance(raw, Mapping):
             raise AftcError(f"identified model must be a mapping, got {type(raw).__name__}")
-        missing = [k for k in cls.__dataclass_fields__ if k not in raw and k != "column_rms"]
-        if missing:
-            raise AftcError(f"identified model is missing field(s) {missing}")
+        require_keys(
+            "identified model", raw, [k for k in cls.__dataclass_fields__ if k != "column_rms"]
+        )
         try:
             A = _frozen(np.array(raw["A"], dtype=float).reshape(len(raw["A"]), -1))
             n = A.shape[0]
@@ -171,15 +173,12 @@ def _check_streams(X: Any, U: Any, dt: Any) -> tuple[np.ndarray, np.ndarray, flo
             raise AftcError(
                 f"{name} has NaN/inf at row {rows[0]} ({rows.size} bad row(s)); clean the streams"
             )
-    dt = float(dt)
-    if not math.isfinite(dt) or dt <= 0.0:
-        raise AftcError(f"dt = {dt} must be finite and > 0")
-    return X, U, dt
+    return X, U, positive("dt", dt)
 
 
 def _names(
     given: Sequence[str] | None, count: int, paper: tuple[str, ...], prefix: str, label: str
-):
+) -> tuple[str, ...]:
     if given is None:
         return paper if count == len(paper) else tuple(f"{prefix}{i}" for i in range(count))
     names = tuple(str(s) for s in given)
@@ -317,21 +316,6 @@ def _solve(reg: _Regressor, centre: np.ndarray, scale: np.ndarray) -> np.ndarray
 # --------------------------------------------------------------------------- continuous model
 
 
-def zoh_discretize(
-    A: np.ndarray, B: np.ndarray, dt: float, c: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Exact zero-order-hold (Phi, Gamma, c_d) of x' = A x + B u + c over one interval dt."""
-    A = np.atleast_2d(np.asarray(A, dtype=float))
-    n = A.shape[0]
-    B = np.asarray(B, dtype=float).reshape(n, -1)
-    m = B.shape[1]
-    c = np.zeros(n) if c is None else np.asarray(c, dtype=float).reshape(n)
-    M = np.zeros((n + m + 1, n + m + 1))
-    M[:n, :n], M[:n, n : n + m], M[:n, -1] = A, B, c
-    E = sla.expm(M * dt)
-    return E[:n, :n], E[:n, n : n + m], E[:n, -1]
-
-
 def _log_model(
     theta: np.ndarray, n: int, m: int, dt: float, affine: bool
 ) -> tuple[np.ndarray, ...]:
@@ -444,11 +428,9 @@ def _sorted_eigs(A: np.ndarray) -> np.ndarray:
 
 
 def _square(A: Any, label: str = "A") -> np.ndarray:
-    A = np.asarray(A, dtype=float)
-    if A.ndim != 2 or A.shape[0] != A.shape[1] or A.shape[0] == 0:
+    A = matrix(label, A)
+    if A.shape[0] != A.shape[1]:
         raise AftcError(f"{label} must be a non-empty square matrix, got shape {A.shape}")
-    if not np.all(np.isfinite(A)):
-        raise AftcError(f"{label} has NaN/inf entries")
     return A
 
 
