@@ -9,9 +9,17 @@ import argparse
 import json
 import sys
 from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 from aftc_jsb import __version__
 from aftc_jsb.errors import AftcError
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from aftc_jsb.pipeline import IdentifyResult
+    from aftc_jsb.scenario.parse import Scenario
 
 Command = Callable[[argparse.Namespace], int]
 
@@ -45,7 +53,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     return 0
 
 
-def _matrix_arg(text: str | None, size: int, default: float, name: str):  # noqa: ANN202
+def _matrix_arg(text: str | None, size: int, default: float, name: str) -> np.ndarray:
     """'10' -> 10 I; '1,2,3' -> diag; None -> default I."""
     import numpy as np
 
@@ -81,7 +89,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_identification(res) -> None:  # noqa: ANN001
+def _print_identification(res: IdentifyResult) -> None:
     p = res.trim_point
     print(
         f"trim: {p.aircraft} {p.condition.speed_kt:g} kt CAS, gamma {p.gamma_deg:.2f} deg, "
@@ -98,7 +106,7 @@ def cmd_learn(args: argparse.Namespace) -> int:
     """Learn K_t from logged streams; print it beside the model-based K."""
     import numpy as np
 
-    from aftc_jsb.learning.core import relative_gain_error
+    from aftc_jsb.learning import relative_gain_error
     from aftc_jsb.pipeline import learn_gain, model_gain_for
     from aftc_jsb.sysid.streams import load
 
@@ -137,12 +145,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
         bundle = ModelBundle.open(args.models)
     law = load_law_factory(args.law) if args.law else None
-    result, paths = run_and_save(scenario, args.out, plant=args.plant, bundle=bundle, law=law)
-    _print_run(result, paths)
+    _, paths = run_and_save(scenario, args.out, plant=args.plant, bundle=bundle, law=law)
+    _print_run(paths)
     return 0
 
 
-def load_law_factory(spec: str):  # noqa: ANN201
+def load_law_factory(spec: str) -> Callable[..., Any]:
     """``module:function`` (a module on sys.path or a .py file) -> the law factory."""
     import importlib
     import importlib.util
@@ -169,7 +177,7 @@ def load_law_factory(spec: str):  # noqa: ANN201
     return factory
 
 
-def _print_run(result, paths) -> None:  # noqa: ANN001
+def _print_run(paths: dict[str, Path]) -> None:
     import json as _json
 
     summary = _json.loads(paths["summary"].read_text())
@@ -224,15 +232,15 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
     bundle = ModelBundle.open(bundle_dir)
     for sc in scenarios:
         print(f"== {sc.name}: {sc.description}")
-        result, paths = run_and_save(sc, out / sc.name, plant=args.plant, bundle=bundle)
-        _print_run(result, paths)
+        _, paths = run_and_save(sc, out / sc.name, plant=args.plant, bundle=bundle)
+        _print_run(paths)
     return 0
 
 
 DEFAULT_PIPELINE_SCENARIOS = ("paper-fig", "paper-fig-slow")
 
 
-def _weights(scenarios):  # noqa: ANN001, ANN202
+def _weights(scenarios: Sequence[Scenario]) -> list[tuple[np.ndarray, list[np.ndarray]]]:
     """(Q, [R, ...]) for every distinct Q, with the distinct R values used with it."""
     import numpy as np
 
@@ -257,7 +265,7 @@ def _numbers(text: str, name: str) -> list[float]:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """Sweep x(0) (and fault severity) on both plants; validity table and report.md."""
-    from aftc_jsb.analysis.compare.core import compare
+    from aftc_jsb.analysis.compare import compare
 
     result = compare(
         args.scenario,
@@ -286,7 +294,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_campaign(args: argparse.Namespace) -> int:
     """Expand a campaign spec into runs, execute them in parallel, collect one table."""
-    from aftc_jsb.analysis.campaign.core import run_campaign
+    from aftc_jsb.analysis.campaign import run_campaign
 
     table = run_campaign(
         args.spec,
@@ -305,22 +313,32 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every subcommand."""
     parser = argparse.ArgumentParser(prog="aftc-jsb", description=__doc__)
     parser.add_argument("--version", action="version", version=f"aftc-jsb {__version__}")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "--quiet", "-q", action="store_true", help="no progress bars (they show on a terminal only)"
+    )
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("trim", help="trim on a glide slope and print the trim point as JSON")
+    p = sub.add_parser(
+        "trim", parents=[common], help="trim on a glide slope and print the trim point as JSON"
+    )
     _add_condition(p)
     p.add_argument("--mode", default="full", choices=["full", "longitudinal"])
     p.add_argument("--out", help="also write the trim point to this JSON file")
     p.set_defaults(func=cmd_trim)
 
-    p = sub.add_parser("identify", help="trim, linearise, excite and log, identify A and B")
+    p = sub.add_parser(
+        "identify", parents=[common], help="trim, linearise, excite and log, identify A and B"
+    )
     _add_condition(p)
     p.add_argument("--duration", type=float, default=120.0, help="log length, s (default 120)")
     p.add_argument("--seed", type=int, default=0, help="excitation seed")
     p.add_argument("--out", required=True, help="output folder (a model bundle)")
     p.set_defaults(func=cmd_identify)
 
-    p = sub.add_parser("learn", help="learn K_t from logged streams (off-policy VI or PI)")
+    p = sub.add_parser(
+        "learn", parents=[common], help="learn K_t from logged streams (off-policy VI or PI)"
+    )
     p.add_argument("--streams", required=True, help="streams folder (streams.parquet + .json)")
     p.add_argument("--method", default="vi", choices=["vi", "pi"])
     p.add_argument("--q", help="Q: a number (times I) or a comma-separated diagonal (default 10)")
@@ -328,7 +346,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="write the learned gain (JSON) here")
     p.set_defaults(func=cmd_learn)
 
-    p = sub.add_parser("run", help="run a scenario headless; write log, summary, figures")
+    p = sub.add_parser(
+        "run", parents=[common], help="run a scenario headless; write log, summary, figures"
+    )
     p.add_argument("scenario", help="shipped scenario name or TOML path")
     p.add_argument("--plant", default="both", choices=["6dof", "linear", "both"])
     p.add_argument("--models", help="model bundle folder (default: the scenario's)")
@@ -340,7 +360,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_run)
 
-    p = sub.add_parser("pipeline", help="the whole job: trim, identify, learn, run, figures")
+    p = sub.add_parser(
+        "pipeline", parents=[common], help="the whole job: trim, identify, learn, run, figures"
+    )
     p.add_argument(
         "--scenario",
         action="append",
@@ -353,7 +375,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-run", action="store_true", help="build the bundle only")
     p.set_defaults(func=cmd_pipeline)
 
-    p = sub.add_parser("compare", help="linear vs 6-DOF over x(0) scales: validity report")
+    p = sub.add_parser(
+        "compare", parents=[common], help="linear vs 6-DOF over x(0) scales: validity report"
+    )
     p.add_argument("scenario", help="shipped scenario name or TOML path")
     p.add_argument("--scale", default="0.25,0.5,1,2,4", help="x(0) scales a (x0 -> a x0)")
     p.add_argument("--fault-scale", default=None, help="fault severity factors (default: as is)")
@@ -366,16 +390,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output folder")
     p.set_defaults(func=cmd_compare)
 
-    p = sub.add_parser("campaign", help="fault campaign over a grid or random sample")
+    p = sub.add_parser(
+        "campaign", parents=[common], help="fault campaign over a grid or random sample"
+    )
     p.add_argument("spec", help="campaign spec TOML (e.g. data/campaigns/loss-severity.toml)")
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:port)")
     p.add_argument("--save-logs", action="store_true", help="also keep every run's outputs")
-    p.add_argument("--quiet", action="store_true", help="no progress display")
     p.set_defaults(func=cmd_campaign)
 
-    p = sub.add_parser("check", help="validate a scenario file and print it resolved")
+    p = sub.add_parser(
+        "check", parents=[common], help="validate a scenario file and print it resolved"
+    )
     p.add_argument("scenario", help="shipped scenario name (e.g. paper-fig) or TOML path")
     p.set_defaults(func=cmd_check)
     return parser
@@ -384,6 +411,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: run a subcommand; AftcError becomes one line and exit code 2."""
     args = build_parser().parse_args(argv)
+    from aftc_jsb.progress import set_quiet
+
+    set_quiet(args.quiet)
     try:
         return int(args.func(args))
     except AftcError as exc:

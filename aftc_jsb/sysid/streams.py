@@ -19,7 +19,8 @@ from __future__ import annotations
 
 import json
 import platform
-from dataclasses import asdict, dataclass, field
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -38,6 +39,8 @@ from aftc_jsb.plant.coords import (
 )
 from aftc_jsb.plant.envelope import Envelope
 from aftc_jsb.plant.trim import TrimPoint, restore
+from aftc_jsb.progress import progress
+from aftc_jsb.validate import matrix
 
 STREAMS_FILE = "streams.parquet"
 JSBSIM_INPUT_DELAY_FRAMES = 1  # a position computed in run() k is integrated in run() k+1
@@ -96,10 +99,11 @@ def collect(
 
     With ``reference`` an unexcited twin flight is logged too (``xref_*``, ``uref_*``).
     """
-    streams = _fly(point, excitation, behaviour_gain, envelope, description)
+    streams = _fly(point, excitation, behaviour_gain, envelope, description, "excited flight")
     if not reference:
         return streams
-    twin = _fly(point, np.zeros_like(excitation), behaviour_gain, envelope, description)
+    zeros = np.zeros_like(excitation)
+    twin = _fly(point, zeros, behaviour_gain, envelope, description, "unexcited twin")
     count = min(len(streams.frame), len(twin.frame))
     frame = streams.frame.iloc[:count].copy()
     names = streams.metadata["input_names"]
@@ -125,8 +129,9 @@ def _fly(
     behaviour_gain: np.ndarray | None,
     envelope: Envelope | None,
     description: dict[str, Any] | None,
+    label: str = "flight",
 ) -> Streams:
-    """One logged flight."""
+    """One logged flight (a progress bar on a terminal)."""
     sim = restore(point)
     coords = paper_coordinates(point, sim.profile)
     envelope = envelope or Envelope(alpha_max_deg=sim.profile.alpha_max_deg)
@@ -139,7 +144,11 @@ def _fly(
     x, u_cmd, u_app = np.zeros(coords.n), np.zeros(m), np.zeros(m)
     termination = "completed"
     agl, alpha = sim.prop("position/h-agl-ft").get, sim.prop("aero/alpha-deg").get
+    bar = progress(n_frames * sim.dt, label, unit="s")
+    second = max(int(round(1.0 / sim.dt)), 1)
     for k in range(n_frames):
+        if k % second == 0:
+            bar.update(1.0)
         io.read_state(x)
         reason = envelope.violation(x, alpha(), agl())
         if reason:
@@ -151,6 +160,7 @@ def _fly(
         sim.run()
         io.read_applied(u_app)
         log.store(k, k * sim.dt, x, u_cmd, u_app, io.read_raw_positions(), extra)
+    bar.close()
     frame = log.frame()
     meta = _metadata(point, coords, sim.dt, termination, len(frame), K_b, description)
     return Streams(frame=frame, metadata=meta)
@@ -171,7 +181,16 @@ class _Log:
         self.raw_extra = np.zeros((n_frames, len(extra_names)))
         self.count = 0
 
-    def store(self, k, t, x, u_cmd, u_app, raw_pos, extra) -> None:  # noqa: ANN001
+    def store(
+        self,
+        k: int,
+        t: float,
+        x: np.ndarray,
+        u_cmd: np.ndarray,
+        u_app: np.ndarray,
+        raw_pos: np.ndarray,
+        extra: list[Callable[[], float]],
+    ) -> None:
         """Record frame k (no allocation beyond the row copies)."""
         self.t[k] = t
         self.x[k] = x
@@ -215,10 +234,7 @@ def _check_excitation(excitation: np.ndarray, coords: PaperCoordinates) -> tuple
 def _check_gain(gain: np.ndarray | None, coords: PaperCoordinates) -> np.ndarray:
     if gain is None:
         return np.zeros((coords.m, coords.n))
-    gain = np.asarray(gain, dtype=float)
-    if gain.shape != (coords.m, coords.n) or not np.all(np.isfinite(gain)):
-        raise AftcError(f"behaviour gain must be finite ({coords.m}, {coords.n}), got {gain.shape}")
-    return gain
+    return matrix("behaviour gain", gain, (coords.m, coords.n))
 
 
 def package_versions() -> dict[str, str]:
@@ -232,7 +248,15 @@ def package_versions() -> dict[str, str]:
     return out
 
 
-def _metadata(point, coords, dt, termination, n_frames, K_b, description) -> dict[str, Any]:  # noqa: ANN001
+def _metadata(
+    point: TrimPoint,
+    coords: PaperCoordinates,
+    dt: float,
+    termination: str,
+    n_frames: int,
+    K_b: np.ndarray,
+    description: dict[str, Any] | None,
+) -> dict[str, Any]:
     return {
         "aircraft": point.aircraft,
         "trim_point": point.to_dict(),
@@ -275,8 +299,3 @@ def load(directory: str | Path) -> Streams:
     except (OSError, ValueError) as exc:
         raise AftcError(f"cannot read streams in {folder}: {exc}") from None
     return Streams(frame=frame, metadata=meta)
-
-
-def to_dict_spec(obj: Any) -> dict[str, Any]:
-    """A dataclass (e.g. an excitation spec) as a plain dict for the sidecar."""
-    return asdict(obj) if hasattr(obj, "__dataclass_fields__") else dict(obj)
