@@ -1,4 +1,4 @@
-"""The paper's names and units for x and u (NOTES.md erratum 9), shared by every stage.
+"""The paper's names and units for x and u (docs/errata.md, item 9), shared by every stage.
 
 ``x = [dv, dalpha, dq, dtheta, dh]`` in m/s, deg, deg/s, deg, m and
 ``u = [de, dc, dp]`` in deg, deg, % throttle. Conversions to and from JSBSim live in

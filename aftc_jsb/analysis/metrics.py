@@ -84,7 +84,9 @@ def plant_summary(
     }
 
 
-def _input_summary(log: pd.DataFrame, plant: str, inputs, alive, dt) -> dict[str, Any]:  # noqa: ANN001
+def _input_summary(
+    log: pd.DataFrame, plant: str, inputs: tuple[str, ...], alive: np.ndarray, dt: float
+) -> dict[str, Any]:
     out: dict[str, Any] = {}
     duration = max(alive.sum() * dt, dt)
     for name in inputs:

@@ -1,7 +1,7 @@
 """The paper's deviation coordinates about a trim point, and every unit conversion to JSBSim.
 
 ``x = [dv, dalpha, dq, dtheta, dh]`` in m/s, deg, deg/s, deg, m and
-``u = [de, dc, dp]`` in deg, deg, % throttle (NOTES.md erratum 9: the paper's
+``u = [de, dc, dp]`` in deg, deg, % throttle (docs/errata.md, item 9: the paper's
 x(0) reads naturally in these units). ``dh`` is the height error from the
 straight glide path through the trim point (not from the trim altitude).
 Conversion to and from JSBSim properties happens only in this module.

@@ -14,7 +14,6 @@ import math
 import os
 import sys
 import tempfile
-import tomllib
 import xml.etree.ElementTree as ET
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
@@ -24,6 +23,7 @@ from typing import Any
 import jsbsim
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.validate import check_keys, read_toml, require_keys
 
 jsbsim.FGJSBBase().debug_lvl = 0
 
@@ -172,20 +172,12 @@ def load_profile(name_or_path: str) -> AircraftProfile:
                 f"unknown aircraft '{name_or_path}': no profile {path.name} "
                 f"(available: {', '.join(available_aircraft())})"
             )
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise AftcError(f"cannot read aircraft profile {path}: {exc}") from None
-    return _profile_from_dict(raw, path)
+    return _profile_from_dict(read_toml(path, "aircraft profile"), path)
 
 
 def _profile_from_dict(raw: dict[str, Any], path: Path) -> AircraftProfile:
-    unknown = set(raw) - _PROFILE_KEYS
-    if unknown:
-        raise AftcError(f"{path}: unknown key(s) {sorted(unknown)}")
-    for key in ("name", "model", "source", "inputs"):
-        if key not in raw:
-            raise AftcError(f"{path}: missing key '{key}'")
+    check_keys(str(path), raw, sorted(_PROFILE_KEYS))
+    require_keys(str(path), raw, ("name", "model", "source", "inputs"))
     if raw["source"] not in ("aftc-jsb", "jsbsim"):
         raise AftcError(f"{path}: source must be 'aftc-jsb' or 'jsbsim', not {raw['source']!r}")
     inputs = []
@@ -210,25 +202,23 @@ def _profile_from_dict(raw: dict[str, Any], path: Path) -> AircraftProfile:
 
 
 def _channel_from_dict(name: str, raw: dict[str, Any], path: Path) -> InputChannel:
-    unknown = set(raw) - _INPUT_KEYS
-    if unknown:
-        raise AftcError(f"{path}: inputs.{name}: unknown key(s) {sorted(unknown)}")
-    try:
-        return InputChannel(
-            name=name,
-            label=str(raw.get("label", name)),
-            unit=str(raw["unit"]),
-            command=tuple(raw["command"]),
-            command_per_unit=float(raw["command_per_unit"]),
-            position=str(raw["position"]),
-            position_per_unit=float(raw["position_per_unit"]),
-            fault_prefix=raw.get("fault_prefix"),
-            actuator=raw.get("actuator"),
-            limits=tuple(raw.get("limits", ())),
-            jsbsim_input_per_unit=raw.get("jsbsim_input_per_unit"),
-        )
-    except KeyError as exc:
-        raise AftcError(f"{path}: inputs.{name}: missing key {exc}") from None
+    where = f"{path}: inputs.{name}"
+    check_keys(where, raw, sorted(_INPUT_KEYS))
+    required = ("unit", "command", "command_per_unit", "position", "position_per_unit")
+    require_keys(where, raw, required)
+    return InputChannel(
+        name=name,
+        label=str(raw.get("label", name)),
+        unit=str(raw["unit"]),
+        command=tuple(raw["command"]),
+        command_per_unit=float(raw["command_per_unit"]),
+        position=str(raw["position"]),
+        position_per_unit=float(raw["position_per_unit"]),
+        fault_prefix=raw.get("fault_prefix"),
+        actuator=raw.get("actuator"),
+        limits=tuple(raw.get("limits", ())),
+        jsbsim_input_per_unit=raw.get("jsbsim_input_per_unit"),
+    )
 
 
 @contextlib.contextmanager

@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.validate import finite, nonnegative
 
 FAULT_KINDS = ("loss", "outage", "stuck", "hardover", "float", "rate_limit", "position_limit")
 STUCK_KINDS = ("constant", "ramp", "sine", "table")
@@ -50,8 +51,7 @@ class StuckValue:
         if self.kind not in STUCK_KINDS:
             raise AftcError(f"stuck.kind must be one of {STUCK_KINDS}, not {self.kind!r}")
         for name in ("value", "rate", "amplitude", "frequency_hz"):
-            if not math.isfinite(getattr(self, name)):
-                raise AftcError(f"stuck.{name} must be finite")
+            finite(f"stuck.{name}", getattr(self, name))
         if self.kind == "table":
             if len(self.times) < 2 or len(self.times) != len(self.values):
                 raise AftcError("stuck table needs >= 2 times and as many values")
@@ -85,8 +85,7 @@ class ActuatorFault:
     def __post_init__(self) -> None:
         if self.kind not in FAULT_KINDS:
             raise AftcError(f"fault kind must be one of {FAULT_KINDS}, not {self.kind!r}")
-        if not (math.isfinite(self.onset_s) and self.onset_s >= 0):
-            raise AftcError(f"fault onset_s must be finite and >= 0, got {self.onset_s}")
+        nonnegative("fault onset_s", self.onset_s)
         if self.end_s is not None and not self.end_s > self.onset_s:
             raise AftcError(f"fault end_s ({self.end_s}) must be after onset_s ({self.onset_s})")
         self._check_parameters()
@@ -198,7 +197,9 @@ class FaultSet:
         return {"reference": self.reference, "faults": [f.to_dict() for f in self.faults]}
 
 
-def _check_no_overlap(by_input: tuple[tuple[ActuatorFault, ...], ...], names) -> None:  # noqa: ANN001
+def _check_no_overlap(
+    by_input: tuple[tuple[ActuatorFault, ...], ...], names: Sequence[str]
+) -> None:
     for name, faults in zip(names, by_input, strict=True):
         spans = sorted((f.onset_s, math.inf if f.end_s is None else f.end_s) for f in faults)
         for (a0, a1), (b0, _) in zip(spans, spans[1:], strict=False):

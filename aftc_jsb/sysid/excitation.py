@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.validate import check_keys, integer, positive, require_keys
 
 DEFAULT_DT = 1.0 / 120.0
 # Phugoid ~0.03 Hz and short period ~0.2-0.3 Hz both inside; well below the ~4.8 Hz (30 rad/s)
@@ -43,12 +44,9 @@ Band = tuple[float, float]
 def _amplitudes(value: Any) -> tuple[float, ...]:
     if isinstance(value, int | float | np.number) or value is None:
         raise AftcError("amplitude must be a sequence with one peak value per input")
-    amps = tuple(float(a) for a in value)
+    amps = tuple(positive(f"amplitude[{i}]", a) for i, a in enumerate(value))
     if not amps:
         raise AftcError("amplitude is empty: give one peak value per input")
-    for i, a in enumerate(amps):
-        if not math.isfinite(a) or a <= 0.0:
-            raise AftcError(f"amplitude[{i}] = {a} must be finite and > 0")
     return amps
 
 
@@ -72,10 +70,7 @@ def _bands(value: Any) -> Band | tuple[Band, ...]:
 
 
 def _check_dt(dt: float) -> float:
-    dt = float(dt)
-    if not math.isfinite(dt) or dt <= 0.0:
-        raise AftcError(f"dt = {dt} must be finite and > 0")
-    return dt
+    return positive("dt", dt)
 
 
 def _check_frames(n_frames: int) -> int:
@@ -85,9 +80,7 @@ def _check_frames(n_frames: int) -> int:
 
 
 def _check_seed(seed: Any) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-        raise AftcError(f"seed = {seed!r} must be a non-negative integer")
-    return int(seed)
+    return integer("seed", seed, minimum=0)
 
 
 # --------------------------------------------------------------------------- specs
@@ -153,9 +146,7 @@ class PrbsSpec:
 
     def __post_init__(self) -> None:
         amps = _amplitudes(self.amplitude)
-        bit = float(self.bit_time_s)
-        if not math.isfinite(bit) or bit <= 0.0:
-            raise AftcError(f"bit_time_s = {bit} must be finite and > 0")
+        bit = positive("bit_time_s", self.bit_time_s)
         object.__setattr__(self, "amplitude", amps)
         object.__setattr__(self, "bit_time_s", bit)
         object.__setattr__(self, "seed", _check_seed(self.seed))
@@ -191,9 +182,7 @@ class ExcitationSpec:
     def __post_init__(self) -> None:
         if not isinstance(self.signal, MultisineSpec | PrbsSpec):
             raise AftcError(f"signal must be a MultisineSpec or PrbsSpec, got {self.signal!r}")
-        dur = float(self.duration_s)
-        if not math.isfinite(dur) or dur <= 0.0:
-            raise AftcError(f"duration_s = {dur} must be finite and > 0")
+        dur = positive("duration_s", self.duration_s)
         object.__setattr__(self, "duration_s", dur)
         object.__setattr__(self, "dt", _check_dt(self.dt))
         names = tuple(str(n) for n in self.input_names)
@@ -233,15 +222,11 @@ class ExcitationSpec:
         """Inverse of :meth:`to_dict`; AftcError naming a missing or unknown field."""
         if not isinstance(raw, Mapping):
             raise AftcError(f"excitation spec must be a mapping, got {type(raw).__name__}")
-        for key in ("kind", "signal", "duration_s"):
-            if key not in raw:
-                raise AftcError(f"excitation spec is missing '{key}'")
+        require_keys("excitation spec", raw, ("kind", "signal", "duration_s"))
         kind = raw["kind"]
         if kind not in _KINDS:
             raise AftcError(f"excitation kind {kind!r} unknown: use one of {tuple(_KINDS)}")
-        extra = set(raw) - {"kind", "signal", "duration_s", "dt", "input_names"}
-        if extra:
-            raise AftcError(f"excitation spec has unknown field(s) {sorted(extra)}")
+        check_keys("excitation spec", raw, ("kind", "signal", "duration_s", "dt", "input_names"))
         signal = _build(_KINDS[kind], raw["signal"])
         return cls(
             signal=signal,

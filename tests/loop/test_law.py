@@ -132,7 +132,7 @@ def test_terms_match_hand_computed_formulas_and_write_into_out() -> None:
         rkx = R @ (K @ x)
         s = np.linalg.norm(rkx)
         K1 = -0.7 * (K @ x)  # (26)
-        K2 = -(k4**2 / (k4 * s + 0.02)) * rkx  # (27), erratum 1: k4_hat**2
+        K2 = -(k4**2 / (k4 * s + 0.02)) * rkx  # (27), docs/errata.md item 1: k4_hat**2
         K3 = -0.5 * k5 * rkx  # (28)
         np.testing.assert_allclose(law.K1, K1, rtol=1e-12, atol=1e-13)
         np.testing.assert_allclose(law.K2, K2, rtol=1e-12, atol=1e-13)

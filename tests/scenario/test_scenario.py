@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import math
+import re
 import subprocess
 import sys
 import tomllib
+from collections.abc import Callable
 
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from aftc_jsb.errors import AftcError
@@ -56,7 +59,7 @@ BASE = tomllib.loads((scenarios_dir() / "paper-fig.toml").read_text())
     ("patch", "needle"),
     [
         ({"bogus": 1}, "unknown key(s) bogus"),
-        ({"law": {**BASE["law"], "eps": "one"}}, "law.eps: expected a number"),
+        ({"law": {**BASE["law"], "eps": "one"}}, "law.eps must be a real number"),
         (
             {"faults": [{"actuator": "de", "kind": "loss", "rho": 1.5, "onset_s": 15}]},
             "faults[0].rho: must be in [0, 1]",
@@ -115,7 +118,113 @@ _values = st.recursive(
 )
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# Validity of a random value for one section of BASE (paper-fig), decided here and not by
+# the parser: (True, ()) valid; (False, needles) malformed, and the error must contain one of
+# the needles (the section and the offending key); None: not decided here (skipped).
+Verdict = tuple[bool, tuple[str, ...]] | None
+_SIMPLE_EXPRESSION = re.compile(r"\s*([0-9]+(\.[0-9]*)?|x[1-5])\s*")
+
+
+def _real(v: object, lo: float = -math.inf, strict: bool = False) -> bool:
+    if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+        return False
+    return v > lo if strict else v >= lo
+
+
+def _malformed(*needles: str) -> Verdict:
+    return False, needles
+
+
+def _finish(
+    section: str, value: object, checks: dict[str, Callable[[object], bool | None]]
+) -> Verdict:
+    """A table's verdict: every key known and passing its check. The needles name the
+    table, and any unknown or failing key, so the parser may report them in any order."""
+    if not isinstance(value, dict):
+        return _malformed(f"scenario.{section}")
+    where = f"scenario.{section}"
+    unknown = sorted(set(value) - set(checks))
+    results = {k: checks[k](v) for k, v in value.items() if k in checks}
+    bad = [f"{where}.{k}" for k, ok in results.items() if ok is False]
+    if unknown or bad:
+        return _malformed(*bad, *(f"{where}: unknown key(s) {k}" for k in unknown))
+    return None if None in results.values() else (True, ())
+
+
+def _weight_ok(key: str, v: object) -> bool | None:
+    """Q (>= 0; the parser allows -1e-12 of rounding) or R (> 0) as a scalar or a diagonal."""
+    if key == "Q":
+        return _real(v, -1e-12)
+    if isinstance(v, list) and len(v) == 3 and all(isinstance(r, list) for r in v):
+        return None  # 3x3 rows: symmetry and definiteness are left to the other tests
+    if isinstance(v, list) and len(v) == 3:
+        return all(_real(d, 0.0, strict=True) for d in v)
+    return _real(v, 0.0, strict=True)
+
+
+_LAW_CHECKS: dict[str, Callable[[object], bool | None]] = {
+    "kind": lambda v: v in ("adaptive", "lqr", "none"),
+    "eps": lambda v: _real(v, 0.0, strict=True),
+    "Q": lambda v: _weight_ok("Q", v),
+    "R": lambda v: _weight_ok("R", v),
+}
+
+
+def _aircraft_name_ok(name: object) -> bool | None:
+    if name == "cvf":
+        return True
+    if isinstance(name, str) and any(a in name for a in ("cvf", "F4N", "A4")):
+        return None  # a path to a profile, or an aircraft without the faulted inputs
+    return False
+
+
+def _G_ok(G: object) -> bool | None:
+    if G is None or G == []:
+        return True
+    if not isinstance(G, list) or len(G) != 3 or not all(isinstance(g, str) for g in G):
+        return False
+    if all(_SIMPLE_EXPRESSION.fullmatch(g) for g in G):
+        return True
+    return None  # other expressions: test_disturbances.py
+
+
+def _x0_ok(x0: object) -> bool:
+    return isinstance(x0, list) and len(x0) == 5 and all(_real(v) for v in x0)
+
+
+_TABLES: dict[str, dict[str, Callable[[object], bool | None]]] = {
+    "law": _LAW_CHECKS,
+    "aircraft": {"name": _aircraft_name_ok},
+    "disturbances": {"G": _G_ok},
+    "initial": {"x0": _x0_ok},
+}
+
+
+def _verdict(section: str, value: object) -> Verdict:
+    if value is None:
+        return True, ()  # the section is left out: its defaults
+    if section in _TABLES:
+        return _finish(section, value, _TABLES[section])
+    if section == "duration_s":
+        if _real(value) and 15.0 < value <= 3600.0:
+            return True, ()
+        if _real(value, 0.0, strict=True) and value <= 15.0:  # before BASE's faults and switch
+            return _malformed("duration_s", "R_switch", "onset_s")
+        return _malformed("scenario.duration_s")
+    if section == "seed":
+        ok = isinstance(value, int) and not isinstance(value, bool)
+        return (True, ()) if ok else _malformed("scenario.seed")
+    if section == "fault_reference":
+        return (True, ()) if value in ("trim", "zero") else _malformed("scenario.fault_reference")
+    assert section == "faults"  # no sampled key is "actuator", so only [] is valid
+    return (True, ()) if value == [] else _malformed("scenario.faults")
+
+
+@settings(
+    max_examples=150,
+    deadline=None,
+    suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much],
+)
 @given(
     section=st.sampled_from(
         [
@@ -129,14 +238,22 @@ _values = st.recursive(
             "fault_reference",
         ]
     ),
-    value=_values,
+    value=_scalars | _values,  # scalars too, else the top-level scalar keys get few
 )
 def test_malformed_scenarios_give_only_clean_errors(section: str, value: object) -> None:
-    raw = {**BASE, section: value}
-    try:
-        parse_scenario({k: v for k, v in raw.items() if v is not None})
-    except AftcError as exc:
-        assert str(exc) and "\n" not in str(exc)
+    verdict = _verdict(section, value)
+    assume(verdict is not None)
+    assert verdict is not None
+    valid, needles = verdict
+    raw = {k: v for k, v in {**BASE, section: value}.items() if v is not None}
+    if valid:
+        parse_scenario(raw)  # a valid value is accepted
+        return
+    with pytest.raises(AftcError) as err:
+        parse_scenario(raw)
+    msg = str(err.value)
+    assert msg and "\n" not in msg
+    assert any(n in msg for n in needles), f"{section} = {value!r}: {msg!r} names none of {needles}"
 
 
 def test_check_cli_exit_codes(tmp_path) -> None:
