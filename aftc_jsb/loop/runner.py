@@ -31,6 +31,7 @@ __all__ = [
     "PLANTS",
     "LawInputs",
     "RunResult",
+    "check_bundle_matches",
     "fault_onset",
     "make_law",
     "prepare_loop",
@@ -119,11 +120,8 @@ def prepare_loop(
     if plants is None:
         raise AftcError(f"plant must be 6dof, linear or both, not {plant!r}")
     bundle = bundle or ModelBundle.open(scenario.models_dir())
+    check_bundle_matches(scenario, bundle)
     point = bundle.trim_point
-    if point.aircraft != scenario.aircraft:
-        raise AftcError(
-            f"scenario is for {scenario.aircraft}, bundle {bundle.directory} for {point.aircraft}"
-        )
     model = bundle.linear_model(linear_model or scenario.linear_model)
     if list(model.input_names) != list(scenario.input_names):
         raise AftcError(f"linear model inputs {model.input_names} != {scenario.input_names}")
@@ -141,6 +139,28 @@ def prepare_loop(
         "law": "external (Python)" if law else scenario.law.kind,
     }
     return loop
+
+
+CONDITION_TOLERANCE = 1e-6  # relative: a scenario's trim condition and its bundle's must agree
+
+
+def check_bundle_matches(scenario: Scenario, bundle: ModelBundle) -> None:
+    """Refuse a bundle made for another aircraft or trim condition than the scenario flies."""
+    point = bundle.trim_point
+    where = f"scenario {scenario.name} and bundle {bundle.directory}"
+    if point.aircraft != scenario.aircraft:
+        raise AftcError(f"{where} disagree: aircraft {scenario.aircraft} vs {point.aircraft}")
+    pairs = (
+        ("speed_kt", scenario.speed_kt, point.condition.speed_kt),
+        ("gamma_deg", scenario.gamma_deg, point.condition.gamma_deg),
+        ("altitude_ft", scenario.altitude_ft, point.condition.altitude_ft),
+    )
+    for key, mine, theirs in pairs:
+        if abs(mine - theirs) > CONDITION_TOLERANCE * max(1.0, abs(theirs)):
+            raise AftcError(
+                f"{where} disagree: aircraft.{key} = {mine:g} vs the bundle's trim at {theirs:g} "
+                "(rebuild the bundle with aftc-jsb pipeline --bundle DIR --no-run, or fix the key)"
+            )
 
 
 def run(

@@ -12,8 +12,8 @@ from scipy.signal import cont2discrete
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.runner import run, save_run
-from aftc_jsb.scenario.parse import load_scenario, parse_scenario, scenarios_dir
 from aftc_jsb.plant.envelope import Envelope
+from aftc_jsb.scenario.parse import load_scenario, parse_scenario, scenarios_dir
 
 
 @pytest.fixture(scope="module")
@@ -213,3 +213,31 @@ def test_a_user_law_variant_runs_through_the_same_loop(bundle: ModelBundle) -> N
         res.log[["linear.ucmd_de", "linear.ucmd_dc", "linear.ucmd_dp"]].to_numpy()[0], -0.5 * K @ x0
     )
     assert set(res.terminations.values()) == {"completed"}
+
+
+def test_a_scenario_whose_trim_condition_disagrees_with_its_bundle_is_refused(
+    bundle: ModelBundle,
+) -> None:
+    for key, value in (("speed_kt", 150.0), ("altitude_ft", 1000.0), ("gamma_deg", -3.0)):
+        sc = _scenario("fault-loss", aircraft={key: value})
+        with pytest.raises(AftcError, match=rf"aircraft\.{key} = {value:g} vs the bundle's trim"):
+            run(sc, plant="linear", bundle=bundle)
+
+
+@pytest.mark.parametrize(
+    "K", [np.full((3, 5), np.nan), np.ones((3, 4)), np.ones((2, 5))], ids=["nan", "3x4", "2x5"]
+)
+def test_a_gain_file_of_the_wrong_shape_or_not_finite_is_refused_naming_the_file(
+    bundle: ModelBundle, tmp_path, K: np.ndarray  # noqa: ANN001
+) -> None:
+    import shutil
+
+    copy = tmp_path / "bundle"
+    shutil.copytree(bundle.directory, copy)
+    sc = _scenario("lqr-baseline", duration_s=1.0)
+    gain = ModelBundle.open(copy).gain_path(np.array(sc.law.Q), np.array(sc.law.R))
+    data = json.loads(gain.read_text())
+    data["K"] = K.tolist()
+    gain.write_text(json.dumps(data))
+    with pytest.raises(AftcError, match=gain.name):
+        run(sc, plant="linear", bundle=ModelBundle.open(copy))
