@@ -18,7 +18,7 @@ from aftc_jsb.analysis.figures import figure_identification
 from aftc_jsb.atomic import write_json_atomic
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import bundle as bnd
-from aftc_jsb.learning.core import LearnResult, build_learning_data, learn, model_based_gain
+from aftc_jsb.learning import LearnResult, build_learning_data, learn, model_based_gain
 from aftc_jsb.plant.coords import STATE_NAMES
 from aftc_jsb.plant.linear_plant import discretize, simulate
 from aftc_jsb.plant.linearize import LinearModel, jacobian

@@ -1,4 +1,4 @@
-"""Benchmark of aftc_jsb.learning.core: gain error against scipy's CARE, sensitivity, wall time.
+"""Benchmark of aftc_jsb.learning: gain error against scipy's CARE, sensitivity, wall time.
 
 Run: python benchmarks/bench_learning.py [--model data/<aircraft>/linear_model_jacobian.json]
 A model file is JSON with keys "A" (n x n) and "B" (n x m), lists of lists.
@@ -13,97 +13,35 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-from scipy.linalg import expm, solve_continuous_are
+from scipy.linalg import solve_continuous_are
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.learning.core import (
-    build_learning_data,
-    learn,
-    learning_data_from_integrals,
-    relative_gain_error,
+from aftc_jsb.learning import build_learning_data, learn, relative_gain_error
+from aftc_jsb.learning.synthetic import (
+    approach_aircraft,
+    exact_learning_data,
+    multisine,
+    random_unstable,
+    zoh_simulate,
 )
 
 DT = 1.0 / 120.0
 SMOOTH = {"window": "smooth", "quadrature": "trapezoid", "interval_frames": 120,
           "stride_frames": 30}
-D2R = np.pi / 180.0
-
-
-def approach_aircraft() -> tuple[np.ndarray, np.ndarray]:
-    """Final-approach-like longitudinal model (same as tests): integrating height, eig 0."""
-    A = np.array([
-        [-0.04, 0.10, 0.0, -9.81 * D2R, 0.0],
-        [-0.20, -0.70, 1.0, 0.0, 0.0],
-        [0.01, -2.0, -1.2, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0, 0.0],
-        [-0.061, -70 * D2R, 0.0, 70 * D2R, 0.0],
-    ])
-    B = np.array([
-        [0.0, -0.01, 0.05], [-0.05, -0.40, -0.01], [-2.5, 0.3, 0.02], [0, 0, 0], [0, 0, 0.0],
-    ])
-    return A, B
-
-
-def random_unstable(seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    """Seeded random 5x3 plant with three unstable eigenvalues (same as tests)."""
-    rng = np.random.default_rng(seed)
-    return 0.8 * rng.normal(size=(5, 5)), rng.normal(size=(5, 3))
 
 
 def care_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
+    """Reference K = R^-1 B^T P from scipy's CARE."""
     return np.linalg.solve(R, B.T @ solve_continuous_are(A, B, Q, R))
-
-
-def multisine(n_frames: int, m: int, seed: int = 0, amp: float = 1.0) -> np.ndarray:
-    rng = np.random.default_rng(seed)
-    t = np.arange(n_frames) * DT
-    E = np.zeros((n_frames, m))
-    for j in range(m):
-        w = np.exp(rng.uniform(np.log(0.3), np.log(25.0), 8))
-        E[:, j] = amp * np.sin(np.outer(t, w) + rng.uniform(0, 2 * np.pi, 8)).sum(1) / np.sqrt(8)
-    return E
-
-
-def zoh_simulate(A: np.ndarray, B: np.ndarray, E: np.ndarray,
-                 Kb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    n, m = B.shape
-    F = np.zeros((n + m, n + m))
-    F[:n, :n], F[:n, n:] = A, B
-    M = expm(F * DT)
-    X, U = np.zeros((E.shape[0], n)), np.zeros_like(E)
-    x = np.zeros(n)
-    for k in range(E.shape[0]):
-        X[k], U[k] = x, E[k] - Kb @ x
-        x = M[:n, :n] @ x + M[:n, n:] @ U[k]
-    return np.arange(E.shape[0]) * DT, X, U
-
-
-def exact_data(A: np.ndarray, B: np.ndarray, t: np.ndarray, X: np.ndarray, U: np.ndarray,
-               L: int = 60):
-    """LearningData from exact interval integrals (expm of the Kronecker-sum generator)."""
-    n, m = B.shape
-    q = n + m
-    F = np.zeros((q, q))
-    F[:n, :n], F[:n, n:] = A, B
-    FF = np.kron(F, np.eye(q)) + np.kron(np.eye(q), F)
-    big = np.zeros((2 * q * q, 2 * q * q))
-    big[: q * q, : q * q], big[: q * q, q * q:] = FF, np.eye(q * q)
-    Psi = expm(big * DT)[: q * q, q * q:]
-    Z = np.hstack([X[:-1], U[:-1]])
-    IZZ = ((Z[:, :, None] * Z[:, None, :]).reshape(len(Z), q * q) @ Psi.T).reshape(-1, q, q)
-    C = np.concatenate([np.zeros((1, q, q)), np.cumsum(IZZ, axis=0)])
-    a = np.arange(0, len(t) - 1 - L, L)
-    b = a + L
-    S = C[b] - C[a]
-    return learning_data_from_integrals(X[a], X[b], S[:, :n, :n], S[:, :n, n:], None, t[b] - t[a])
 
 
 def plant_case(A: np.ndarray, B: np.ndarray, seconds: float = 60.0, amp: float = 1.0,
                seed: int = 0) -> dict:
     n, m = B.shape
     Kb = 0.5 * care_gain(A, B, np.eye(n), np.eye(m))  # LQR gain margin: 0.5 K stabilises
-    t, X, U = zoh_simulate(A, B, multisine(int(seconds / DT) + 1, m, seed, amp), Kb)
-    return {"A": A, "B": B, "Kb": Kb, "t": t, "X": X, "U": U}
+    streams = zoh_simulate(A, B, DT, multisine(int(seconds / DT) + 1, m, DT, seed, amp=amp), Kb)
+    t, X, U = streams
+    return {"A": A, "B": B, "Kb": Kb, "t": t, "X": X, "U": U, "streams": streams}
 
 
 def err(fn: Callable[[], np.ndarray], ref: np.ndarray) -> str:
@@ -123,7 +61,7 @@ def accuracy(name: str, A: np.ndarray, B: np.ndarray) -> None:
     for r in (1.0, 0.01):
         R = r * np.eye(m)
         ref = care_gain(A, B, Q, R)
-        variants = [("(a) exact integrals", exact_data(A, B, c["t"], c["X"], c["U"])),
+        variants = [("(a) exact integrals", exact_learning_data(A, B, DT, c["streams"])),
                     ("(b) 120 Hz, trapezoid", build_learning_data(
                         c["t"], c["X"], c["U"], quadrature="trapezoid")),
                     ("(b) 120 Hz, corrected (dflt)", build_learning_data(c["t"], c["X"], c["U"])),

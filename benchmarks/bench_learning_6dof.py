@@ -41,7 +41,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.learning.core import build_learning_data, learn, model_based_gain, relative_gain_error
+from aftc_jsb.learning import build_learning_data, learn, model_based_gain, relative_gain_error
 from aftc_jsb.pipeline import (
     BEHAVIOUR_Q,
     BEHAVIOUR_R,
@@ -428,7 +428,30 @@ def learner_sweeps(quick: bool) -> list[tuple[str, str, Learner]]:
     return rows
 
 
+def best_settings(table: list[tuple[str, str, dict[str, Any]]]) -> None:
+    """Section 3: the best clean and the best noisy row, and the recommendation."""
+    print("\n== 3. best setting ==")
+    clean = [x for x in table if x[0] != "noise" and x[2]["fail"] == 0 and x[2]["stable"]]
+    for crit, key in (
+        ("R = I (mean)", lambda x: x[2][("jac", 1.0)][0]),
+        ("max over R of the worst seed", lambda x: max(x[2][("jac", r)][1] for r in R_VALUES)),
+    ):
+        g, label, s = min(clean, key=key)
+        print(row(f"  best by {crit}: [{g}] {label}", s))
+    noisy_rows = [x for x in table if x[0] == "noise" and x[2]["fail"] == 0 and x[2]["stable"]]
+    if noisy_rows:
+        g, label, s = min(noisy_rows, key=lambda x: max(x[2][("jac", r)][0] for r in R_VALUES))
+        print(row(f"  best with noise: {label}", s))
+    print(
+        f"  recommended: {BASE_FLIGHT.duration_s:g} s, band {BASE_FLIGHT.band_hz[0]:g}-"
+        f"{BASE_FLIGHT.band_hz[1]:g} Hz, amplitude x{BASE_FLIGHT.scale:g} of "
+        f"{EXCITATION_AMPLITUDE}, {BASE_FLIGHT.phases} phases, behaviour LQR Q={BASE_FLIGHT.bq:g}"
+        f" I R={BASE_FLIGHT.br:g} I; learner {BASE_LEARNER.label()}"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
+    """Fly, learn and print the report."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer rows, one seed")
     ap.add_argument("--seeds", type=int, default=4, help="multisine phase seeds (default 4)")
@@ -492,24 +515,7 @@ def main(argv: list[str] | None = None) -> int:
     print("[defaults]")
     print(row("  pipeline defaults (flight + learner)", s))
 
-    print("\n== 3. best setting ==")
-    clean = [x for x in table if x[0] != "noise" and x[2]["fail"] == 0 and x[2]["stable"]]
-    for crit, key in (
-        ("R = I (mean)", lambda x: x[2][("jac", 1.0)][0]),
-        ("max over R of the worst seed", lambda x: max(x[2][("jac", r)][1] for r in R_VALUES)),
-    ):
-        g, label, s = min(clean, key=key)
-        print(row(f"  best by {crit}: [{g}] {label}", s))
-    noisy_rows = [x for x in table if x[0] == "noise" and x[2]["fail"] == 0 and x[2]["stable"]]
-    if noisy_rows:
-        g, label, s = min(noisy_rows, key=lambda x: max(x[2][("jac", r)][0] for r in R_VALUES))
-        print(row(f"  best with noise: {label}", s))
-    print(
-        f"  recommended: {BASE_FLIGHT.duration_s:g} s, band {BASE_FLIGHT.band_hz[0]:g}-"
-        f"{BASE_FLIGHT.band_hz[1]:g} Hz, amplitude x{BASE_FLIGHT.scale:g} of "
-        f"{EXCITATION_AMPLITUDE}, {BASE_FLIGHT.phases} phases, behaviour LQR Q={BASE_FLIGHT.bq:g}"
-        f" I R={BASE_FLIGHT.br:g} I; learner {BASE_LEARNER.label()}"
-    )
+    best_settings(table)
     print(f"\ntotal wall time {time.perf_counter() - t_start:.1f} s")
     return 0
 

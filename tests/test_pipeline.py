@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.learning.core import relative_gain_error
+from aftc_jsb.learning import relative_gain_error
 from aftc_jsb.pipeline import learn_gain, model_gain_for, trim_and_identify
 from aftc_jsb.sysid.identify import classify_longitudinal_modes, identify
 

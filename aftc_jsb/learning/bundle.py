@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.learning.core import LearnResult, load_json
+from aftc_jsb.learning import LearnResult, load_json
 from aftc_jsb.plant.linearize import LinearModel
 from aftc_jsb.plant.trim import TrimPoint
 

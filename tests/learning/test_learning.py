@@ -1,21 +1,24 @@
 """Off-policy learning of K_t = R^-1 B^T P_t (20) against scipy's CARE on known linear plants.
 
-Data come from an exact zero-order-hold simulation (expm of [[A, B], [0, 0]]) at 120 Hz with a
-multisine exploration held per frame, optionally under a behaviour feedback.
+Data come from the package's exact zero-order-hold simulation (``aftc_jsb.learning.synthetic``:
+expm of [[A, B], [0, 0]]) at 120 Hz with a multisine exploration held per frame, optionally under
+a behaviour feedback.
 """
 
 from __future__ import annotations
 
 import json
 
+import control
 import numpy as np
 import pandas as pd
 import pytest
-from scipy.linalg import expm, solve_continuous_are
+from scipy.linalg import solve_continuous_are
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.learning.core import (
+from aftc_jsb.learning import (
     LearnResult,
+    LearnSettings,
     build_learning_data,
     learn,
     learning_data_from_integrals,
@@ -25,95 +28,21 @@ from aftc_jsb.learning.core import (
     streams_arrays,
     validate_weights,
 )
+from aftc_jsb.learning.synthetic import (
+    approach_aircraft,
+    exact_frame_integrals,
+    multisine,
+    random_unstable,
+    zoh_simulate,
+)
 
 DT = 1.0 / 120.0
 N_FRAMES = 7201  # 60 s
-D2R = np.pi / 180.0
-
-
-def approach_aircraft() -> tuple[np.ndarray, np.ndarray]:
-    """Longitudinal final-approach-like model: x = [dv m/s, dalpha, dq, dtheta deg, dh m].
-
-    Short period (-0.95 +/- 1.39j), lightly damped phugoid, and an integrating height (eigenvalue
-    exactly 0), u = [de deg, dc deg, dp %].
-    """
-    A = np.array([
-        [-0.04, 0.10, 0.0, -9.81 * D2R, 0.0],
-        [-0.20, -0.70, 1.0, 0.0, 0.0],
-        [0.01, -2.0, -1.2, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 0.0, 0.0],
-        [-0.061, -70 * D2R, 0.0, 70 * D2R, 0.0],
-    ])
-    B = np.array([
-        [0.0, -0.01, 0.05],
-        [-0.05, -0.40, -0.01],
-        [-2.5, 0.3, 0.02],
-        [0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0],
-    ])
-    return A, B
-
-
-def random_unstable(seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
-    """Seeded random 5x3 plant with three unstable eigenvalues."""
-    rng = np.random.default_rng(seed)
-    A = 0.8 * rng.normal(size=(5, 5))
-    B = rng.normal(size=(5, 3))
-    assert np.linalg.eigvals(A).real.max() > 0.3
-    return A, B
 
 
 def care_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
     """Independent reference K = R^-1 B^T P from scipy's CARE."""
     return np.linalg.solve(R, B.T @ solve_continuous_are(A, B, Q, R))
-
-
-def multisine(n_frames: int, m: int, seed: int = 0, wmin: float = 0.3, wmax: float = 25.0,
-              n_sines: int = 8, amp: float = 1.0) -> np.ndarray:
-    """Sum of sinusoids per input (log-spread frequencies below 30 rad/s, random phases)."""
-    rng = np.random.default_rng(seed)
-    t = np.arange(n_frames) * DT
-    E = np.zeros((n_frames, m))
-    for j in range(m):
-        w = np.exp(rng.uniform(np.log(wmin), np.log(wmax), n_sines))
-        ph = rng.uniform(0.0, 2.0 * np.pi, n_sines)
-        E[:, j] = amp * np.sin(np.outer(t, w) + ph).sum(axis=1) / np.sqrt(n_sines)
-    return E
-
-
-def zoh_simulate(A: np.ndarray, B: np.ndarray, E: np.ndarray, Kb: np.ndarray | None = None,
-                 d: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Exact ZOH simulation of x' = A x + B u + d, u_k = E_k - Kb x_k held over each frame."""
-    n, m = B.shape
-    F = np.zeros((n + m + 1, n + m + 1))
-    F[:n, :n], F[:n, n:n + m] = A, B
-    if d is not None:
-        F[:n, n + m] = d
-    M = expm(F * DT)
-    Phi, Gam, Gd = M[:n, :n], M[:n, n:n + m], M[:n, n + m]
-    X, U = np.zeros((E.shape[0], n)), np.zeros_like(E)
-    x = np.zeros(n)
-    for k in range(E.shape[0]):
-        X[k] = x
-        U[k] = E[k] - (Kb @ x if Kb is not None else 0.0)
-        x = Phi @ x + Gam @ U[k] + Gd
-    return np.arange(E.shape[0]) * DT, X, U
-
-
-def exact_frame_integrals(A: np.ndarray, B: np.ndarray, X: np.ndarray,
-                          U: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Exact per-frame int x x^T and int x u^T (u held) from expm of the Kronecker generator."""
-    n, m = B.shape
-    q = n + m
-    F = np.zeros((q, q))
-    F[:n, :n], F[:n, n:] = A, B
-    FF = np.kron(F, np.eye(q)) + np.kron(np.eye(q), F)
-    big = np.zeros((2 * q * q, 2 * q * q))
-    big[: q * q, : q * q], big[: q * q, q * q:] = FF, np.eye(q * q)
-    Psi = expm(big * DT)[: q * q, q * q:]
-    Z = np.hstack([X[:-1], U[:-1]])
-    IZZ = ((Z[:, :, None] * Z[:, None, :]).reshape(len(Z), q * q) @ Psi.T).reshape(-1, q, q)
-    return IZZ[:, :n, :n], IZZ[:, :n, n:]
 
 
 Q10 = 10.0 * np.eye(5)
@@ -124,7 +53,7 @@ R1 = np.eye(3)
 def aircraft_case() -> dict:
     A, B = approach_aircraft()
     Kb = 0.5 * care_gain(A, B, np.eye(5), np.eye(3))
-    t, X, U = zoh_simulate(A, B, multisine(N_FRAMES, 3), Kb)
+    t, X, U = zoh_simulate(A, B, DT, multisine(N_FRAMES, 3, DT), Kb)
     return {"A": A, "B": B, "Kb": Kb, "t": t, "X": X, "U": U,
             "data": build_learning_data(t, X, U)}
 
@@ -132,8 +61,9 @@ def aircraft_case() -> dict:
 @pytest.fixture(scope="module")
 def random_case() -> dict:
     A, B = random_unstable()
+    assert np.linalg.eigvals(A).real.max() > 0.3  # three unstable eigenvalues
     Kb = care_gain(A, B, np.eye(5), np.eye(3))
-    t, X, U = zoh_simulate(A, B, multisine(N_FRAMES, 3, seed=1), Kb)
+    t, X, U = zoh_simulate(A, B, DT, multisine(N_FRAMES, 3, DT, seed=1), Kb)
     return {"A": A, "B": B, "Kb": Kb, "t": t, "X": X, "U": U,
             "data": build_learning_data(t, X, U)}
 
@@ -190,7 +120,7 @@ def test_smooth_window_is_exact_too(random_case: dict) -> None:
 
 def test_exact_interval_integrals_give_machine_precision(random_case: dict) -> None:
     c = random_case
-    fxx, fxu = exact_frame_integrals(c["A"], c["B"], c["X"], c["U"])
+    fxx, fxu = exact_frame_integrals(c["A"], c["B"], DT, c["X"], c["U"])
     L = 60
     a = np.arange(0, N_FRAMES - 1 - L, L)
     b = a + L
@@ -236,7 +166,7 @@ def test_affine_term_absorbs_constant_offset() -> None:
     A, B = approach_aircraft()
     Kb = 0.5 * care_gain(A, B, np.eye(5), np.eye(3))
     d = B @ np.array([0.0, 0.0, 1.0])  # logged throttle reads 1 % below what acts
-    t, X, U = zoh_simulate(A, B, multisine(N_FRAMES, 3), Kb, d=d)
+    t, X, U = zoh_simulate(A, B, DT, multisine(N_FRAMES, 3, DT), Kb, d=d)
     ref = care_gain(A, B, Q10, R1)
     without = learn(build_learning_data(t, X, U, affine=False), Q10, R1)
     with_aff = learn(build_learning_data(t, X, U), Q10, R1)
@@ -251,9 +181,9 @@ def test_affine_term_absorbs_constant_offset() -> None:
 
 def test_unexcited_input_is_named(aircraft_case: dict) -> None:
     A, B = aircraft_case["A"], aircraft_case["B"]
-    E = multisine(N_FRAMES, 3)
+    E = multisine(N_FRAMES, 3, DT)
     E[:, 1] = 0.0
-    t, X, U = zoh_simulate(A, B, E)
+    t, X, U = zoh_simulate(A, B, DT, E)
     with pytest.raises(AftcError) as err:
         build_learning_data(t, X, U)
     msg = str(err.value)
@@ -262,9 +192,9 @@ def test_unexcited_input_is_named(aircraft_case: dict) -> None:
 
 
 def test_constant_input_is_named_with_affine(aircraft_case: dict) -> None:
-    E = multisine(N_FRAMES, 3)
+    E = multisine(N_FRAMES, 3, DT)
     E[:, 2] = 0.4  # throttle held: collinear with the affine columns
-    t, X, U = zoh_simulate(aircraft_case["A"], aircraft_case["B"], E)  # open loop
+    t, X, U = zoh_simulate(aircraft_case["A"], aircraft_case["B"], DT, E)  # open loop
     with pytest.raises(AftcError, match=r"rank \d+ < 35.*u_dp"):
         build_learning_data(t, X, U)
 
@@ -380,10 +310,71 @@ def test_general_dimensions_n4_m2() -> None:
     rng = np.random.default_rng(11)
     A, B = 0.7 * rng.normal(size=(4, 4)), rng.normal(size=(4, 2))
     Kb = care_gain(A, B, np.eye(4), np.eye(2))
-    t, X, U = zoh_simulate(A, B, multisine(N_FRAMES, 2, seed=4), Kb)
+    t, X, U = zoh_simulate(A, B, DT, multisine(N_FRAMES, 2, DT, seed=4), Kb)
     data = build_learning_data(t, X, U, window="smooth")
     Q, R = np.diag([1.0, 2.0, 3.0, 4.0]), np.diag([0.5, 2.0])
     res = learn(data, Q, R)
     assert res.K.shape == (2, 4) and res.rank_needed == 10 + 8 + 4 + 8
     assert res.state_names == ("x1", "x2", "x3", "x4") and res.units == {}
     assert relative_gain_error(res.K, care_gain(A, B, Q, R)) < 1e-5
+
+
+# --------------------------------------------------------------------------- python-control
+
+
+@pytest.mark.parametrize("plant", ["aircraft", "random"])
+@pytest.mark.parametrize("r", [1.0, 0.01])
+def test_model_based_gain_matches_python_control_lqr(plant: str, r: float) -> None:
+    A, B = approach_aircraft() if plant == "aircraft" else random_unstable()
+    R = r * np.eye(3)
+    K, P = model_based_gain(A, B, Q10, R)
+    K_ct, P_ct, E_ct = control.lqr(A, B, Q10, R)
+    assert relative_gain_error(K, K_ct) < 1e-9
+    assert np.allclose(P, P_ct, rtol=1e-9, atol=1e-9 * np.abs(P).max())
+    cl = np.sort_complex(np.linalg.eigvals(A - B @ K))
+    assert np.allclose(cl, np.sort_complex(E_ct), rtol=1e-8, atol=1e-10)
+
+
+def test_synthetic_streams_step_as_python_control_zoh() -> None:
+    A, B = random_unstable()
+    Kb = care_gain(A, B, np.eye(5), np.eye(3))
+    t, X, U = zoh_simulate(A, B, DT, multisine(600, 3, DT), Kb)
+    sysd = control.c2d(control.ss(A, B, np.eye(5), np.zeros((5, 3))), DT, "zoh")
+    assert np.allclose(X[1:], X[:-1] @ sysd.A.T + U[:-1] @ sysd.B.T, rtol=0, atol=1e-12)
+    assert np.allclose(U, multisine(600, 3, DT) - X @ Kb.T, rtol=0, atol=1e-15)
+    assert np.allclose(np.diff(t), DT)
+
+
+# --------------------------------------------------------------------------- settings
+
+
+def test_settings_defaults_round_trip_and_refusals() -> None:
+    st = LearnSettings()
+    assert (st.tol("vi"), st.max_iter("vi"), st.tol("pi"), st.max_iter("pi")) == (
+        1e-11, 20000, 1e-12, 50)
+    assert (st.safety, st.decay_k0, st.decay_alpha, st.p_bound, st.refresh, st.mono_rtol) == (
+        0.9, 2000.0, 0.51, None, 10, 1e-4)
+    back = LearnSettings.from_dict(json.loads(json.dumps(st.replace("pi", tol=1e-10).to_dict())))
+    assert back == LearnSettings(pi_tol=1e-10)
+    for kwargs, pattern in [({"vi_tol": -1.0}, "vi_tol must be > 0"),
+                            ({"vi_max_iter": 2.5}, "vi_max_iter must be an integer"),
+                            ({"refresh": True}, "refresh must be an integer"),
+                            ({"decay_alpha": 0.4}, r"decay_alpha must be in \(0.5, 1\]"),
+                            ({"p_bound": float("nan")}, "p_bound must be finite")]:
+        with pytest.raises(AftcError, match=pattern):
+            LearnSettings(**kwargs)
+    with pytest.raises(AftcError, match="unknown key.*newton_tol"):
+        LearnSettings.from_dict({"newton_tol": 1.0})
+
+
+def test_learn_keywords_and_settings_agree(random_case: dict) -> None:
+    data = random_case["data"]
+    a = learn(data, Q10, R1, tol=1e-9, safety=0.8)
+    b = learn(data, Q10, R1, settings=LearnSettings(vi_tol=1e-9, safety=0.8))
+    assert np.array_equal(a.K, b.K) and a.iterations == b.iterations
+    with pytest.raises(AftcError, match="value iteration did not converge.*vi_max_iter"):
+        learn(data, Q10, R1, max_iter=5)
+    with pytest.raises(AftcError, match="policy iteration did not converge.*pi_max_iter"):
+        learn(data, Q10, R1, "pi", random_case["Kb"], max_iter=1)
+    with pytest.raises(AftcError, match="unknown key.*tolerance"):
+        learn(data, Q10, R1, tolerance=1e-9)

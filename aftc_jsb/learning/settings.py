@@ -1,0 +1,87 @@
+"""Tuning of the two learners (VI, PI) of K_t: one validated, JSON-serialisable dataclass."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from aftc_jsb.errors import AftcError
+from aftc_jsb.validate import check_keys, finite, integer, positive
+
+METHODS = ("vi", "pi")
+# today's learn() keywords that now name a per-method field
+_PER_METHOD = ("tol", "max_iter")
+
+
+@dataclass(frozen=True)
+class LearnSettings:
+    """Stopping rules and step control of value iteration (VI) and policy iteration (PI).
+
+    VI: eps_k = safety * e(P_k) * (1 + k/decay_k0)^-decay_alpha, e(P_k) refreshed every
+    ``refresh`` steps; |P_k| > p_bound (None: 1e8 (1 + |Q|)) resets P_k to P_0.  Stops when the
+    estimated error is <= vi_tol |P_k|.  PI: stops when |P_k - P_k-1| <= pi_tol |P_k|; refuses a
+    growth of P_k beyond mono_rtol |P_k| (not monotone, so K_0 is not stabilising).
+    """
+
+    vi_tol: float = 1e-11
+    vi_max_iter: int = 20000
+    pi_tol: float = 1e-12
+    pi_max_iter: int = 50
+    safety: float = 0.9
+    decay_k0: float = 2000.0
+    decay_alpha: float = 0.51
+    p_bound: float | None = None
+    refresh: int = 10
+    mono_rtol: float = 1e-4
+
+    def __post_init__(self) -> None:
+        """Refuse values outside each field's range (one AftcError naming the field)."""
+        for name in ("vi_tol", "pi_tol", "safety", "decay_k0", "mono_rtol"):
+            positive(name, getattr(self, name))
+        for name in ("vi_max_iter", "pi_max_iter", "refresh"):
+            integer(name, getattr(self, name), minimum=1)
+        alpha = finite("decay_alpha", self.decay_alpha)
+        if not 0.5 < alpha <= 1.0:
+            raise AftcError(
+                f"decay_alpha must be in (0.5, 1] (sum eps_k = inf, sum eps_k^2 < inf), got {alpha}"
+            )
+        if self.p_bound is not None:
+            positive("p_bound", self.p_bound)
+
+    def tol(self, method: str) -> float:
+        """The stopping tolerance of ``method`` ("vi" or "pi")."""
+        return float(getattr(self, f"{check_method(method)}_tol"))
+
+    def max_iter(self, method: str) -> int:
+        """The iteration limit of ``method`` ("vi" or "pi")."""
+        return int(getattr(self, f"{check_method(method)}_max_iter"))
+
+    def replace(self, method: str = "vi", **changes: Any) -> LearnSettings:
+        """A validated copy with ``changes``; ``tol`` and ``max_iter`` mean ``method``'s."""
+        renamed = {
+            (f"{check_method(method)}_{k}" if k in _PER_METHOD else k): v
+            for k, v in changes.items()
+        }
+        check_keys("learn settings", renamed, self.to_dict())
+        return dataclasses.replace(self, **renamed)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON dict of every field."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: Mapping[str, Any]) -> LearnSettings:
+        """Inverse of to_dict(); missing fields take their defaults, unknown ones are refused."""
+        if not isinstance(d, Mapping):
+            raise AftcError(f"learn settings must be a table, got {type(d).__name__}")
+        check_keys("learn settings", d, [f.name for f in dataclasses.fields(cls)])
+        return cls(**d)
+
+
+def check_method(method: Any) -> str:
+    """``method`` if it is one of METHODS, else one AftcError."""
+    if method not in METHODS:
+        raise AftcError(f"method must be 'vi' or 'pi', got {method!r}")
+    return str(method)
