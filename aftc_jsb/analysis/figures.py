@@ -1,20 +1,22 @@
 """Figures: the paper's Figure 1 (k4_hat, k5_hat) and Figure 2 (states) for both plants, the
-inputs of a run, and the identification comparison (modes and step responses)."""
+inputs of a run, and the identification comparison (modes and step responses).
+
+Every figure is a :class:`matplotlib.figure.Figure` (no pyplot state; importing this module
+leaves the matplotlib backend as it was), saved atomically as PNG.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
 
-import matplotlib
+import numpy as np
+import pandas as pd
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import pandas as pd  # noqa: E402
-
-from aftc_jsb.atomic import write_atomic  # noqa: E402
-from aftc_jsb.plant.coords import STATE_LABELS, STATE_NAMES, STATE_UNITS  # noqa: E402
+from aftc_jsb.atomic import write_atomic
+from aftc_jsb.plant.coords import STATE_LABELS, STATE_NAMES, STATE_UNITS
 
 STYLE = {
     "6dof": {"color": "C0", "label": "JSBSim 6-DOF"},
@@ -22,22 +24,22 @@ STYLE = {
 }
 
 
-def _save(fig: Any, path: Path) -> Path:
-    write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
-    plt.close(fig)
-    return path
+def save_figure(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
+    """Write ``fig`` as a PNG at ``path`` atomically."""
+    return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=dpi))
 
 
-def _mark_events(ax: Any, events: list[float]) -> None:
+def _mark_events(ax: Axes, events: Sequence[float]) -> None:
     for t in events:
         ax.axvline(t, color="0.5", lw=0.8, ls=":")
 
 
 def figure_estimates(
-    log: pd.DataFrame, plants, events: list[float], title: str, path: Path
-) -> Path:  # noqa: ANN001
+    log: pd.DataFrame, plants: Sequence[str], events: Sequence[float], title: str, path: Path
+) -> Path:
     """Paper Figure 1: k4_hat and k5_hat against time, both plants."""
-    fig, axes = plt.subplots(2, 1, figsize=(8, 5.5), sharex=True)
+    fig = Figure(figsize=(8, 5.5))
+    axes = fig.subplots(2, 1, sharex=True)
     for ax, key in zip(axes, ("k4_hat", "k5_hat"), strict=True):
         for p in plants:
             ax.plot(log["t"], log[f"{p}.{key}"], **STYLE[p])
@@ -48,12 +50,15 @@ def figure_estimates(
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"{title}: adaptive estimates (paper Fig. 1)")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def figure_states(log: pd.DataFrame, plants, events, title: str, path: Path) -> Path:  # noqa: ANN001
+def figure_states(
+    log: pd.DataFrame, plants: Sequence[str], events: Sequence[float], title: str, path: Path
+) -> Path:
     """Paper Figure 2: the five states against time, both plants."""
-    fig, axes = plt.subplots(5, 1, figsize=(8, 10), sharex=True)
+    fig = Figure(figsize=(8, 10))
+    axes = fig.subplots(5, 1, sharex=True)
     for ax, name, unit, label in zip(axes, STATE_NAMES, STATE_UNITS, STATE_LABELS, strict=True):
         for p in plants:
             ax.plot(log["t"], log[f"{p}.x_{name}"], **STYLE[p])
@@ -65,12 +70,21 @@ def figure_states(log: pd.DataFrame, plants, events, title: str, path: Path) -> 
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"{title}: states (paper Fig. 2)")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def figure_inputs(log: pd.DataFrame, plants, inputs, units, events, title, path: Path) -> Path:  # noqa: ANN001
+def figure_inputs(
+    log: pd.DataFrame,
+    plants: Sequence[str],
+    inputs: Sequence[str],
+    units: Mapping[str, str],
+    events: Sequence[float],
+    title: str,
+    path: Path,
+) -> Path:
     """Commanded and applied inputs, both plants."""
-    fig, axes = plt.subplots(len(inputs), 1, figsize=(8, 2.2 * len(inputs) + 1), sharex=True)
+    fig = Figure(figsize=(8, 2.2 * len(inputs) + 1))
+    axes = fig.subplots(len(inputs), 1, sharex=True)
     for ax, name in zip(np.atleast_1d(axes), inputs, strict=True):
         for p in plants:
             ax.plot(log["t"], log[f"{p}.ucmd_{name}"], lw=0.8, **STYLE[p])
@@ -88,7 +102,7 @@ def figure_inputs(log: pd.DataFrame, plants, inputs, units, events, title, path:
     np.atleast_1d(axes)[-1].set_xlabel("t [s]")
     fig.suptitle(f"{title}: inputs (deviation from trim)")
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def figure_identification(
@@ -100,7 +114,7 @@ def figure_identification(
     path: Path,
 ) -> Path:
     """Eigenvalues of each model and one step response of each model with the 6-DOF."""
-    fig = plt.figure(figsize=(11, 8))
+    fig = Figure(figsize=(11, 8))
     grid = fig.add_gridspec(5, 2, width_ratios=[1, 1.4])
     ax_eig = fig.add_subplot(grid[:, 0])
     markers = {"jacobian": "o", "identified": "x", "jsbsim": "+"}
@@ -124,4 +138,4 @@ def figure_identification(
             ax.legend(fontsize=7)
     fig.suptitle(title)
     fig.tight_layout()
-    return _save(fig, path)
+    return save_figure(fig, path)

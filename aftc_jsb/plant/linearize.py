@@ -14,12 +14,13 @@ import json
 import math
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from aftc_jsb.atomic import write_json_atomic
 from aftc_jsb.errors import AftcError
+from aftc_jsb.paper import UNITS
 from aftc_jsb.plant.coords import (
     FT_TO_M,
     RAD_TO_DEG,
@@ -30,6 +31,9 @@ from aftc_jsb.plant.coords import (
 )
 from aftc_jsb.plant.sim import Simulation
 from aftc_jsb.plant.trim import TrimPoint, restore
+
+if TYPE_CHECKING:
+    import control
 
 STATE_STEPS: tuple[float, ...] = (0.3, 0.2, 0.2, 0.2, 1.0)  # m/s, deg, deg/s, deg, m
 INPUT_STEPS: dict[str, float] = {"de": 0.25, "dc": 0.5, "dp": 1.0}  # deg, deg, %
@@ -79,6 +83,55 @@ class LinearModel:
             return cls(**raw)
         except (OSError, json.JSONDecodeError, TypeError) as exc:
             raise AftcError(f"cannot read linear model {path}: {exc}") from None
+
+    def to_statespace(self) -> control.StateSpace:
+        """The model as a continuous ``control.StateSpace`` (y = x: C = I, D = 0), named."""
+        import control  # a heavy import, only when asked for
+
+        n, m = len(self.state_names), len(self.input_names)
+        return control.ss(
+            self.a,
+            self.b,
+            np.eye(n),
+            np.zeros((n, m)),
+            inputs=list(self.input_names),
+            outputs=list(self.state_names),
+            states=list(self.state_names),
+        )
+
+    @classmethod
+    def from_statespace(
+        cls,
+        sys: control.StateSpace,
+        *,
+        method: str = "python-control StateSpace",
+        trim_point: dict[str, Any] | None = None,
+        units: dict[str, str] | None = None,
+        details: dict[str, Any] | None = None,
+    ) -> LinearModel:
+        """A model from a continuous full-state ``StateSpace`` (C = I, D = 0), names kept.
+
+        ``units`` defaults to the paper's units of the names it knows.
+        """
+        if sys.isdtime(strict=True):
+            raise AftcError(f"from_statespace: needs a continuous system, got dt = {sys.dt}")
+        A, B, C, D = (np.asarray(M, dtype=float) for M in (sys.A, sys.B, sys.C, sys.D))
+        n = A.shape[0]
+        if C.shape != (n, n) or not np.allclose(C, np.eye(n)) or np.any(D != 0):
+            raise AftcError("from_statespace: the outputs must be the states (C = I, D = 0)")
+        states, inputs = list(sys.state_labels), list(sys.input_labels)
+        if units is None:
+            units = {k: UNITS[k] for k in states + inputs if k in UNITS}
+        return cls(
+            A=A.tolist(),
+            B=B.tolist(),
+            state_names=states,
+            input_names=inputs,
+            units=dict(units),
+            method=method,
+            trim_point=dict(trim_point or {}),
+            details=dict(details or {}),
+        )
 
 
 class _Evaluator:

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from aftc_jsb.analysis.compare.core import (
+from aftc_jsb.analysis.compare import (
     compare,
     lagged_lqr_response,
     scale_fault,
@@ -35,8 +36,8 @@ def _ratio(x6: np.ndarray, xl: np.ndarray) -> np.ndarray:
 
 
 def test_small_x0_agrees_within_5_percent_once_drift_lags_and_delay_are_modelled(
-    bundle: ModelBundle, tmp_path
-) -> None:  # noqa: ANN001
+    bundle: ModelBundle, tmp_path: Path
+) -> None:
     """1 % of paper-fig's x(0), fixed LQR (R = I), retrim, no faults, 20 s.
 
     Measured: the plain comparison fails 5 % on every state because the descent drift (the
@@ -87,7 +88,7 @@ def test_small_x0_agrees_within_5_percent_once_drift_lags_and_delay_are_modelled
     assert explained[STATE_NAMES.index("dq")] < 0.25 * dr["dq"]
 
 
-def test_divergence_grows_with_the_x0_scale(bundle: ModelBundle, tmp_path) -> None:  # noqa: ANN001
+def test_divergence_grows_with_the_x0_scale(bundle: ModelBundle, tmp_path: Path) -> None:
     """lqr-baseline at 0.25, 1, 4 (8 would start outside the |dalpha| < 6 deg envelope)."""
     res = compare(
         "lqr-baseline",
@@ -106,7 +107,7 @@ def test_divergence_grows_with_the_x0_scale(bundle: ModelBundle, tmp_path) -> No
     assert res.envelopes == {("identified", "no faults"): None}  # dq never within 10 %
 
 
-def test_report_lists_every_run_with_its_terminations(bundle: ModelBundle, tmp_path) -> None:  # noqa: ANN001
+def test_report_lists_every_run_with_its_terminations(bundle: ModelBundle, tmp_path: Path) -> None:
     res = compare(
         "paper-fig-slow",
         scales=(0.5, 1.0),
@@ -144,7 +145,7 @@ def test_report_lists_every_run_with_its_terminations(bundle: ModelBundle, tmp_p
     "scales",
     [(-1.0, 1.0), (0.0,), (math.nan,), (), [], (math.inf,), (1.0, 1.0), "1,2", (True,), None],
 )
-def test_bad_scales_are_refused(scales, tmp_path) -> None:  # noqa: ANN001
+def test_bad_scales_are_refused(scales: object, tmp_path: Path) -> None:
     with pytest.raises(AftcError, match="scales"):
         compare("lqr-baseline", scales=scales, out=tmp_path)
     assert not (tmp_path / "report.md").exists()
@@ -166,7 +167,7 @@ def test_bad_scales_are_refused(scales, tmp_path) -> None:  # noqa: ANN001
         ),
     ],
 )
-def test_other_bad_input_is_refused(kwargs, match, tmp_path) -> None:  # noqa: ANN001
+def test_other_bad_input_is_refused(kwargs: dict, match: str, tmp_path: Path) -> None:
     with pytest.raises(AftcError, match=match):
         compare(out=tmp_path, **kwargs)
 

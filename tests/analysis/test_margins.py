@@ -1,0 +1,95 @@
+"""Loop-at-the-input gain margins (python-control) against the closed loop's own eigenvalues."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+
+from aftc_jsb.analysis.compare import ACTUATOR_LAGS, LOOPS, compare, loop_margins
+from aftc_jsb.learning.bundle import ModelBundle
+
+
+@pytest.fixture(scope="module")
+def bundle() -> ModelBundle:
+    return ModelBundle.open("data/cvf")
+
+
+def _lagged_delayed(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Discrete plant with the stabilator and DLC lags and one frame of input delay, by hand."""
+    n, m = B.shape
+    rates = [ACTUATOR_LAGS["de"], ACTUATOR_LAGS["dc"]]
+    N = n + 2
+    M = np.zeros((N + m, N + m))
+    M[:n, :n] = A
+    M[:n, n : n + 2] = B[:, :2]
+    M[:n, N + 2] = B[:, 2]  # the throttle has no lag
+    for i, w in enumerate(rates):
+        M[n + i, n + i] = -w
+        M[n + i, N + i] = w
+    E = expm(M * dt)
+    Phi, Gam = E[:N, :N], E[:N, N:]
+    # state [x, lags, u delayed one frame]; the command enters the delay line
+    Phi_d = np.block([[Phi, Gam], [np.zeros((m, N)), np.zeros((m, m))]])
+    Gam_d = np.vstack([np.zeros((N, m)), np.eye(m)])
+    return Phi_d, Gam_d
+
+
+def _radius(Phi: np.ndarray, Gam: np.ndarray, K: np.ndarray, gains: np.ndarray) -> float:
+    Kz = np.hstack([K, np.zeros((K.shape[0], Phi.shape[0] - K.shape[1]))])
+    return float(np.abs(np.linalg.eigvals(Phi - Gam @ np.diag(gains) @ Kz)).max())
+
+
+def test_stabilator_and_simultaneous_margins_are_where_the_closed_loop_leaves_the_circle(
+    bundle: ModelBundle,
+) -> None:
+    """R = 0.01 I on the Jacobian with the lags and the frame delay: the README's < 1.5."""
+    model = bundle.linear_model("jacobian")
+    K = bundle.gain(10 * np.eye(5), 0.01 * np.eye(3)).K
+    dt = bundle.trim_point.dt
+    res = loop_margins(model, K, "lagged", dt)
+    assert res.stable
+    Phi, Gam = _lagged_delayed(model.a, model.b, dt)
+    assert _radius(Phi, Gam, K, np.ones(3)) < 1.0
+    de = res.channels["de"].upper
+    both = res.simultaneous.upper
+    assert 1.0 < de < 1.5 and 1.0 < both < 1.5, (de, both)
+    for k, gains in ((de, lambda k: np.array([k, 1.0, 1.0])), (both, lambda k: np.full(3, k))):
+        assert _radius(Phi, Gam, K, gains(k * (1 - 1e-4))) < 1.0
+        assert _radius(Phi, Gam, K, gains(k * (1 + 1e-4))) > 1.0
+        assert _radius(Phi, Gam, K, gains(k)) == pytest.approx(1.0, abs=1e-5)
+
+
+def test_the_continuous_lqr_loop_keeps_its_infinite_upper_margin(bundle: ModelBundle) -> None:
+    model = bundle.linear_model("jacobian")
+    K = bundle.gain(10 * np.eye(5), np.eye(3)).K
+    res = loop_margins(model, K, "continuous", None)
+    assert res.stable and math.isinf(res.simultaneous.upper)
+    assert all(math.isinf(m.upper) and m.lower < 0.5 for m in res.channels.values())
+    for k in (0.6, 1.0, 10.0, 100.0):  # an LQR's margins: [1/2, inf) on every channel at once
+        assert np.linalg.eigvals(model.a - k * model.b @ K).real.max() < 0
+    assert set(LOOPS) == {"continuous", "sampled", "lagged"}
+
+
+def test_the_compare_report_prints_the_margins(bundle: ModelBundle, tmp_path: Path) -> None:
+    res = compare(
+        "lqr-baseline",
+        scales=(0.5,),
+        out=tmp_path,
+        overrides={"duration_s": 1.0},
+        figures=False,
+        drift_baseline=False,
+        bundle=bundle,
+    )
+    report = (tmp_path / "report.md").read_text()
+    assert "## Gain margins at the plant input" in report
+    weights = {m.weights for m in res.margins}
+    assert weights == {"Q = 10 I, R = I", "Q = 10 I, R = 0.01 I"}  # the law's and the paper's
+    assert len(res.margins) == 2 * len(LOOPS)
+    lagged = [m for m in res.margins if m.loop == "lagged" and m.weights.endswith("0.01 I")]
+    assert f"{lagged[0].simultaneous.upper:.3g}" in report
+    assert json.loads(res.paths["margins"].read_text())[0]["loop"] == "continuous"
