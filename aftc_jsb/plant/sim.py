@@ -412,9 +412,13 @@ class Simulation:
         """Idle and maximum N1/N2 of each turbine engine, read from its engine file."""
         return [_turbine_spool_limits(f) for f in self._engine_files()]
 
+    def model_file(self) -> Path:
+        """The aircraft's JSBSim XML file."""
+        return self._model_dir() / f"{self.profile.model}.xml"
+
     def _engine_files(self) -> list[Path]:
         model_dir = self._model_dir()
-        tree = ET.parse(model_dir / f"{self.profile.model}.xml")
+        tree = ET.parse(self.model_file())
         files = []
         for engine in tree.getroot().iter("engine"):
             name = engine.get("file", "")
