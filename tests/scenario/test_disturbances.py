@@ -11,7 +11,7 @@ import pytest
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.runner import run
-from aftc_jsb.scenario.disturbances import Expression, MatchedDisturbance
+from aftc_jsb.scenario.disturbances import Expression, MatchedDisturbance, Wind
 from aftc_jsb.scenario.parse import parse_scenario, scenarios_dir
 
 VARS = ("x1", "x2", "x3", "x4", "x5", "t")
@@ -56,6 +56,19 @@ def test_F_w_is_shape_checked_and_added() -> None:
     assert np.allclose(out, [0.5, 0.0, 1.0])
     with pytest.raises(AftcError, match="F must be 3 x 1"):
         MatchedDisturbance.build(3, None, [[1.0, 2.0]], ["0.5"])
+
+
+def test_bad_F_and_wind_values_name_the_key() -> None:
+    with pytest.raises(AftcError, match=r"disturbances\.F\[1\] must be a real number"):
+        MatchedDisturbance.build(2, None, [[1.0], ["x"]], ["0.5"])
+    with pytest.raises(AftcError, match="F given without w"):
+        MatchedDisturbance.build(2, None, [[1.0], [2.0]], None)
+    with pytest.raises(AftcError, match=r"wind\.steady_kt must be >= 0"):
+        Wind(steady_kt=-1.0)
+    with pytest.raises(AftcError, match=r"wind\.gust_kt must be finite"):
+        Wind(gust_kt=math.inf)
+    with pytest.raises(AftcError, match=r"wind\.gust_duration_s must be > 0"):
+        Wind(gust_duration_s=0.0)
 
 
 def test_dryden_turbulence_is_seeded() -> None:
