@@ -25,8 +25,12 @@ from aftc_jsb.loop.equations import (
 )
 from aftc_jsb.loop.layout import (
     CI_CMD_SCALE,
+    CI_LAG,
+    CI_MAX,
+    CI_MIN,
     CI_POS_SCALE,
     CI_POS_TRIM,
+    CI_RATE,
     CI_REF,
     CI_ROWS,
     EST_DIVERGED,
@@ -59,8 +63,10 @@ from aftc_jsb.loop.layout import (
     LOG_U,
     LOG_UCMD,
     LOG_X,
+    P_ACTUATORS,
     P_BOUND,
     P_CMD_PATH,
+    P_DELAY,
     P_DS,
     P_DT,
     P_EPS,
@@ -72,7 +78,9 @@ from aftc_jsb.loop.layout import (
     P_TERRAIN_FT,
     PLANT_LINEAR,
     PLANT_SIX,
+    W_ACT,
     W_D,
+    W_DELAYED,
     W_EST,
     W_OU,
     W_OX,
@@ -84,6 +92,7 @@ from aftc_jsb.loop.layout import (
     W_X,
     W_XN,
 )
+from aftc_jsb.plant.actuators import actuator_step
 from aftc_jsb.plant.coords import (
     N_STATES,
     OFF_SIZE,
@@ -166,22 +175,43 @@ def log_common(k, FT, S, L) -> None:  # noqa: ANN001
 
 
 @njit(cache=True)
-def linear_frame(k, kind, M, gamma, P, ref, Phi, Gamma, FT, S, L) -> float:  # noqa: ANN001
+def linear_actuators(k, P, CI, FT, S) -> None:  # noqa: ANN001
+    """u_c through the aircraft's actuators (:func:`aftc_jsb.plant.actuators.actuator_step`),
+    with fault-reduced rate and position limits; the output replaces u_c."""
+    for j in range(CI.shape[1]):
+        rate = min(CI[CI_RATE, j], FT[FT_RATE, k, j])
+        lo = max(CI[CI_MIN, j], FT[FT_LO, k, j])
+        hi = min(CI[CI_MAX, j], FT[FT_HI, k, j])
+        S[W_UC, j] = actuator_step(
+            S[W_UC, j], CI[CI_LAG, j], rate, lo, hi, P[P_DT], S[W_ACT : W_ACT + 3, j], False
+        )
+
+
+@njit(cache=True)
+def linear_frame(k, kind, M, gamma, P, CI, Phi, Gamma, FT, S, L) -> float:  # noqa: ANN001
     """One frame of the linear reference: law, eq. 17, disturbance, emulated limits, exact
-    ZOH step, log, estimates. Returns max |x_{k+1}| (inf if non-finite)."""
+    ZOH step, log, estimates; on the actuator rungs the aircraft's actuators (and the
+    one-frame delay) act on u_c. Returns max |x_{k+1}| (inf if non-finite)."""
+    ref = CI[CI_REF]
     m = ref.shape[0]
     law_step(kind, M, gamma, P, S)
     apply_faults(k, FT, ref, S)
-    for j in range(m):
-        uc = S[W_UC, j]
-        if k > 0:
-            step = FT[FT_RATE, k, j] * P[P_DT]
-            uc = min(max(uc, S[W_PREV_UC, j] - step), S[W_PREV_UC, j] + step)
-        S[W_UC, j] = min(max(uc, FT[FT_LO, k, j]), FT[FT_HI, k, j])
-        S[W_PREV_UC, j] = S[W_UC, j]
+    if P[P_ACTUATORS] > 0.0:
+        linear_actuators(k, P, CI, FT, S)
+    else:
+        for j in range(m):
+            uc = S[W_UC, j]
+            if k > 0:
+                step = FT[FT_RATE, k, j] * P[P_DT]
+                uc = min(max(uc, S[W_PREV_UC, j] - step), S[W_PREV_UC, j] + step)
+            S[W_UC, j] = min(max(uc, FT[FT_LO, k, j]), FT[FT_HI, k, j])
+            S[W_PREV_UC, j] = S[W_UC, j]
     log_common(k, FT, S, L)
     for j in range(m):
-        L[k, LOG_U, j] = S[W_UC, j]  # applied = u_c
+        L[k, LOG_U, j] = S[W_UC, j]  # applied: u_c, or the actuator output
+    if P[P_DELAY] > 0.0:  # the plant sees last frame's actuator output (JSBSim's order)
+        for j in range(m):
+            S[W_UC, j], S[W_DELAYED, j] = S[W_DELAYED, j], S[W_UC, j]
     for i in range(N_STATES):
         acc = 0.0
         for c in range(N_STATES):
@@ -267,7 +297,7 @@ def frame(k, flags, kind, M_tab, seg, gam, FT, P, CI, IO, TT, W, LL, PG, G):  # 
         eval_G_packed(G, Sl[W_X], t, Sl[W_D, :m])
         Phi, Gamma = PG[:, :N_STATES], PG[:, N_STATES:]
         big = linear_frame(
-            k, kind, M, gamma, P, CI[CI_REF], Phi, Gamma, FT[PLANT_LINEAR], Sl, LL[PLANT_LINEAR]
+            k, kind, M, gamma, P, CI, Phi, Gamma, FT[PLANT_LINEAR], Sl, LL[PLANT_LINEAR]
         )
     return code, big
 
@@ -289,8 +319,7 @@ def frame_external(k, flags, M_tab, seg, gam, FT, P, CI, IO, TT, W, LL, PG, G): 
         eval_G_packed(G, Sl[W_X], t, Sl[W_D, :m])
         Phi, Gamma = PG[:, :N_STATES], PG[:, N_STATES:]
         big = linear_frame(
-            k, LAW_EXTERNAL, M, gamma, P, CI[CI_REF], Phi, Gamma, FT[PLANT_LINEAR], Sl,
-            LL[PLANT_LINEAR],
+            k, LAW_EXTERNAL, M, gamma, P, CI, Phi, Gamma, FT[PLANT_LINEAR], Sl, LL[PLANT_LINEAR]
         )
     return big
 

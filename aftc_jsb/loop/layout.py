@@ -36,7 +36,9 @@ W_OU = 6  # trim-schedule offset of u
 W_XN = 7  # scratch: the linear plant's next x
 W_PREV_UC = 8  # the linear plant's previous u_c (for the emulated rate limit)
 W_TERMS = 9  # rows W_TERMS + TERM_K1..K3: K1, K2, K3 of (23)
-W_ROWS = W_TERMS + 3
+W_ACT = W_TERMS + 3  # rows W_ACT + ACT_* (plant.actuators): the linear rungs' actuator states
+W_DELAYED = W_ACT + 3  # the actuator output of the last frame (the one-frame delay rung)
+W_ROWS = W_DELAYED + 1
 EST_K4, EST_K5, EST_DIVERGED, EST_NORM = 0, 1, 2, 3  # k4_hat, k5_hat, flag, ||R K_t x||
 
 # --- log rows ----------------------------------------------------------------------------
@@ -68,14 +70,19 @@ P_R5 = P_R4 + 1  # r5 of (31)
 P_BOUND = P_R5 + 1  # overflow bound on the estimates
 P_DT = P_BOUND + 1  # frame period (s)
 P_TERRAIN_FT = P_DT + 1  # terrain elevation (flat), ft
-P_SIZE = P_TERRAIN_FT + 1
+P_ACTUATORS = P_TERRAIN_FT + 1  # 1: the linear plant's inputs pass the aircraft's actuators
+P_DELAY = P_ACTUATORS + 1  # 1: and JSBSim's one-frame transport delay
+P_SIZE = P_DELAY + 1
 
 # --- per-input constants ---------------------------------------------------------------
 CI_CMD_SCALE = 0  # command property units per paper unit
 CI_POS_SCALE = 1  # paper units per position property unit
 CI_POS_TRIM = 2  # trim position, paper units
 CI_REF = 3  # the point faults act about (deviation from trim)
-CI_ROWS = 4
+CI_LAG = 4  # actuator lag, rad/s (inf: none)
+CI_RATE = 5  # actuator rate limit, paper units/s (inf: none)
+CI_MIN, CI_MAX = 6, 7  # actuator clip, deviations from trim
+CI_ROWS = 8
 
 # --- JSBSim I/O ---------------------------------------------------------------------------
 IO_RAW = 0  # RAW_* of plant.coords (STATE_PROPERTIES values, then AGL)

@@ -34,7 +34,9 @@ def _weight(name: str, value: Any, m: int) -> np.ndarray:
     scale = float(np.max(np.abs(R)))
     if not np.allclose(R, R.T, rtol=1e-10, atol=1e-12 * scale):
         raise AftcError(f"{name} must be symmetric")
-    if float(np.linalg.eigvalsh(0.5 * (R + R.T))[0]) <= 0.0:
+    with np.errstate(all="ignore"):
+        smallest = float(np.linalg.eigvalsh(0.5 * R + 0.5 * R.T)[0])
+    if not smallest > 0.0:  # NaN (overflow) is refused too
         raise AftcError(f"{name} must be positive definite")
     return R
 

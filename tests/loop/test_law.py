@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm, solve_continuous_are
@@ -489,14 +489,13 @@ def test_bad_scalar_raises_aftc_error_naming_it(name: str, value: float) -> None
 
 @pytest.mark.filterwarnings("ignore:overflow encountered")
 @settings(max_examples=150, deadline=None)
+@example(vals=dict.fromkeys(_SCALARS, 1.0), k_entry=1.0, r_diag=-9e307)  # once overflowed to NaN
 @given(
     vals=st.fixed_dictionaries(
         {k: st.floats(allow_nan=True, allow_infinity=True) for k in _SCALARS}
     ),
     k_entry=st.floats(),
-    # Not below -1e300: the law's R check (0.5 (R + R^T), then eigvalsh) overflows to NaN
-    # there and accepts R = diag(-9e307, 1, 1), a known bug left to the law's owner.
-    r_diag=st.floats().filter(lambda r: not r < -1e300),
+    r_diag=st.floats(),
 )
 def test_random_parameters_raise_only_aftc_error(
     vals: dict[str, float], k_entry: float, r_diag: float
