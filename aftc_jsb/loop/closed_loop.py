@@ -14,6 +14,10 @@ from aftc_jsb.loop import kernel
 from aftc_jsb.loop.equations import LAW_ADAPTIVE, LAW_EXTERNAL, divergence_message
 from aftc_jsb.loop.law import ControlLaw
 from aftc_jsb.loop.layout import (
+    CI_LAG,
+    CI_MAX,
+    CI_MIN,
+    CI_RATE,
     EST_DIVERGED,
     EST_K4,
     EST_K5,
@@ -32,8 +36,10 @@ from aftc_jsb.loop.layout import (
     IO_ROWS,
     IO_WIDTH,
     LINEAR_LIMIT,
+    P_ACTUATORS,
     P_BOUND,
     P_CMD_PATH,
+    P_DELAY,
     P_DS,
     P_DT,
     P_EPS,
@@ -52,9 +58,16 @@ from aftc_jsb.loop.layout import (
     check_inputs,
 )
 from aftc_jsb.loop.outputs import RunLog
+from aftc_jsb.loop.rungs import SAMPLED, check_rate, linear_rung_flags, trim_at_rate
 from aftc_jsb.loop.schedule import Schedule
 from aftc_jsb.loop.sixdof import SixDofPlant, deviation_limits, input_constants
-from aftc_jsb.loop.tables import emulate_jsbsim_faults, fault_tables, law_tables
+from aftc_jsb.loop.tables import (
+    emulate_jsbsim_faults,
+    fault_tables,
+    jsbsim_fault_overrides,
+    law_tables,
+)
+from aftc_jsb.plant.actuators import read_actuators
 from aftc_jsb.plant.coords import (
     N_STATES,
     OFF_SIZE,
@@ -96,12 +109,17 @@ class ClosedLoop:
         plants: tuple[str, ...],
         envelope: Envelope,
         external: Callable[[], ExternalLaws] | None = None,
+        rate_hz: float | None = None,
+        linear_rung: str = SAMPLED,
     ) -> None:
         self.scenario, self.plants, self.envelope = scenario, plants, envelope
+        self.linear_rung = linear_rung
+        self.actuators_on, self.delay_on = linear_rung_flags(linear_rung)
         self.info: dict[str, object] = {}  # what the run used (filled by the runner)
         self.m = m = len(scenario.input_names)
         check_inputs(m)
-        self.dt = point.dt
+        self.rate_hz = check_rate(rate_hz) if rate_hz is not None else 1.0 / point.dt
+        self.dt = point.dt if rate_hz is None else 1.0 / self.rate_hz
         self.frames = int(round(scenario.duration_s / self.dt))
         self.log = RunLog(self.frames, m, scenario.input_names, self.dt)
         self.terminations = {p: "completed" for p in plants}
@@ -112,19 +130,19 @@ class ClosedLoop:
         self.external = external() if external else None
         self.kind = LAW_EXTERNAL if self.external else self.law.kind
         kernel.warm_up(m)
-        self.six = SixDofPlant(point, scenario, envelope) if "6dof" in plants else None
+        self.six = (
+            SixDofPlant(trim_at_rate(point, self.rate_hz), scenario, envelope)
+            if "6dof" in plants
+            else None
+        )
         coords = self.six.coords if self.six else paper_coordinates(point)
         self.position_trim = np.array(coords.position_trim)
         self.ref = scenario.faults.reference_deviation(coords.position_trim)
         sim = self.six.sim if self.six else restore(point)
         self.limits = deviation_limits(sim, coords.position_trim)
-        self.FT_lin = (
-            emulate_jsbsim_faults(
-                scenario, self.faults, sim, self.position_trim, self.ref, self.log.t
-            )
-            if "linear" in plants
-            else self.faults.FT
-        )
+        self.actuators = read_actuators(sim, coords.position_trim)
+        self.overrides = jsbsim_fault_overrides(scenario, sim, self.position_trim, self.ref)
+        self.FT_lin = emulate_jsbsim_faults(self.faults, self.overrides, self.log.t)
         self.position_scale = np.array(coords.position_per_unit)
         self.layer_on = self.six is not None and not self.six.layer.on_command_path
         self.six_on, self.lin_on = "6dof" in plants, "linear" in plants
@@ -139,6 +157,9 @@ class ClosedLoop:
         self.FT = np.ascontiguousarray(np.stack([self.faults.FT, self.FT_lin]))
         self.P = self._parameters(coords)
         self.CI = input_constants(coords, self.ref)
+        for j, act in enumerate(self.actuators):
+            self.CI[CI_LAG, j], self.CI[CI_RATE, j] = act.lag_rad_s, act.rate_limit
+            self.CI[CI_MIN, j], self.CI[CI_MAX, j] = act.min_dev, act.max_dev
         self.IO = np.zeros((IO_ROWS, IO_WIDTH))
         self.raw_view = self.IO[IO_RAW, :RAW_AGL]  # the STATE_PROPERTIES values
         self.pos = self.IO[IO_POS, :m]
@@ -173,6 +194,8 @@ class ClosedLoop:
         P[P_EPS], P[P_R4], P[P_R5], P[P_BOUND] = law.eps, law.r4, law.r5, law.bound
         P[P_DT] = self.dt
         P[P_TERRAIN_FT] = self.six.terrain_ft if self.six else 0.0
+        P[P_ACTUATORS] = 1.0 if self.actuators_on else 0.0
+        P[P_DELAY] = 1.0 if self.delay_on else 0.0
         return P
 
     def injection_note(self) -> str:

@@ -52,10 +52,11 @@ class RunLog:
         self.LL = np.full((2, frames, LOG_ROWS, N_STATES), np.nan)
         self.fault_table = np.full((3, frames, m), np.nan)
 
-    def frame(self, count: int) -> pd.DataFrame:
-        """The first ``count`` frames as a DataFrame with columns ``<plant>.<signal>``."""
+    def frame(self, count: int, plants: dict[str, int] | None = None) -> pd.DataFrame:
+        """The first ``count`` frames as a DataFrame with columns ``<plant>.<signal>``
+        (``plants``: name -> log slot; default both slots as ``6dof`` and ``linear``)."""
         cols: dict[str, Any] = {"t": self.t[:count]}
-        for plant, p in PLANT_INDEX.items():
+        for plant, p in (plants or PLANT_INDEX).items():
             L = self.LL[p, :count]
             for i, s in enumerate(STATE_NAMES):
                 cols[f"{plant}.x_{s}"] = L[:, LOG_X, i]
@@ -65,7 +66,7 @@ class RunLog:
                 cols[f"{plant}.dist_{s}"] = L[:, LOG_DIST, j]
             for name, row in _ESTIMATES:
                 cols[f"{plant}.{name}"] = L[:, LOG_EST, row]
-            if plant == "6dof":
+            if p == PLANT_SIX:
                 for j, s in enumerate(self.input_names):
                     cols[f"6dof.pos_{s}"] = L[:, LOG_POS, j]
             for j, s in enumerate(self.input_names):

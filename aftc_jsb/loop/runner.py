@@ -19,11 +19,18 @@ from threadpoolctl import threadpool_limits
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.closed_loop import ClosedLoop
+from aftc_jsb.loop.continuous import ATOL, RTOL, ContinuousPlant
+from aftc_jsb.loop.continuous import METHOD as CONTINUOUS_METHOD
 from aftc_jsb.loop.law import AdaptiveLaw, ControlLaw, LqrLaw, NoControl
-from aftc_jsb.loop.outputs import PLANTS, RunResult, fault_onset, save_run
+from aftc_jsb.loop.layout import PLANT_LINEAR
+from aftc_jsb.loop.outputs import PLANTS, RunLog, RunResult, fault_onset, save_run
+from aftc_jsb.loop.rungs import CONTINUOUS, SAMPLED, check_rate
 from aftc_jsb.loop.schedule import Schedule
-from aftc_jsb.plant.coords import N_STATES
+from aftc_jsb.loop.tables import jsbsim_fault_overrides, law_tables
+from aftc_jsb.plant.coords import N_STATES, paper_coordinates
 from aftc_jsb.plant.envelope import Envelope
+from aftc_jsb.plant.linearize import LinearModel
+from aftc_jsb.plant.trim import restore
 from aftc_jsb.scenario.parse import Scenario
 from aftc_jsb.validate import matrix
 
@@ -113,32 +120,51 @@ def prepare_loop(
     linear_model: str | None = None,
     envelope: Envelope | None = None,
     law: LawFactory | None = None,
+    rate_hz: float | None = None,
+    rung: str = SAMPLED,
 ) -> ClosedLoop:
     """Everything checked and set up for ``ClosedLoop.run()``, nothing flown yet (the
     benchmarks time ``run()`` alone). Arguments as :func:`run`."""
     plants = {"both": PLANTS, "6dof": ("6dof",), "linear": ("linear",)}.get(plant)
     if plants is None:
-        raise AftcError(f"plant must be 6dof, linear or both, not {plant!r}")
-    bundle = bundle or ModelBundle.open(scenario.models_dir())
-    check_bundle_matches(scenario, bundle)
-    point = bundle.trim_point
-    model = bundle.linear_model(linear_model or scenario.linear_model)
-    if list(model.input_names) != list(scenario.input_names):
-        raise AftcError(f"linear model inputs {model.input_names} != {scenario.input_names}")
-    gains = resolve_gains(scenario, bundle) if scenario.law.kind != "none" else None
+        raise AftcError(f"plant must be 6dof, linear, both or continuous, not {plant!r}")
+    bundle, model, gains = _resolved_inputs(scenario, bundle, linear_model)
     schedule = gains.gain_schedule() if gains else None
     m = len(scenario.input_names)
     external = (lambda: {p: law(scenario, gains, m) for p in plants}) if law else None
-    loop = ClosedLoop(scenario, point, model, schedule, plants, envelope or Envelope(), external)
+    loop = ClosedLoop(
+        scenario, bundle.trim_point, model, schedule, plants, envelope or Envelope(), external,
+        rate_hz=rate_hz if rate_hz is not None else scenario_rate(scenario), linear_rung=rung,
+    )  # fmt: skip
     loop.info = {
         "bundle": str(bundle.directory),
         "linear_model": model.method,
         "gains": gains.gains_used if gains else [],
-        "dt": point.dt,
+        "dt": loop.dt,
+        "rate_hz": loop.rate_hz,
+        "linear_rung": rung,
         "fault_injection": loop.injection_note(),
         "law": "external (Python)" if law else scenario.law.kind,
     }
     return loop
+
+
+def _resolved_inputs(
+    scenario: Scenario, bundle: ModelBundle | None, linear_model: str | None
+) -> tuple[ModelBundle, LinearModel, LawInputs | None]:
+    """The bundle (checked against the scenario), its linear model and the gains."""
+    bundle = bundle or ModelBundle.open(scenario.models_dir())
+    check_bundle_matches(scenario, bundle)
+    model = bundle.linear_model(linear_model or scenario.linear_model)
+    if list(model.input_names) != list(scenario.input_names):
+        raise AftcError(f"linear model inputs {model.input_names} != {scenario.input_names}")
+    gains = resolve_gains(scenario, bundle) if scenario.law.kind != "none" else None
+    return bundle, model, gains
+
+
+def scenario_rate(scenario: Scenario) -> float | None:
+    """The scenario's frame rate (``rate_hz``), or None for the bundle's."""
+    return getattr(scenario, "rate_hz", None)
 
 
 CONDITION_TOLERANCE = 1e-6  # relative: a scenario's trim condition and its bundle's must agree
@@ -170,8 +196,15 @@ def run(
     linear_model: str | None = None,
     envelope: Envelope | None = None,
     law: LawFactory | None = None,
+    rate_hz: float | None = None,
+    rung: str = SAMPLED,
 ) -> RunResult:
-    """Run ``scenario`` on the 6-DOF, the linear reference, or both side by side.
+    """Run ``scenario`` on the 6-DOF, the linear reference, or both side by side; or
+    ``plant="continuous"``: the linear model in continuous time (the paper's setting).
+
+    ``rate_hz``: the frame rate (default: the scenario's ``rate_hz``, else the bundle's);
+    ``rung``: what the linear plant includes (:mod:`aftc_jsb.loop.rungs`: ``sampled``,
+    ``sampled+actuators``, ``sampled+actuators+delay``).
 
     ``law``: your own control law instead of the scenario's: a callable
     ``(scenario, gains, m) -> ControlLaw`` (see :mod:`aftc_jsb.law`) called once per plant;
@@ -179,11 +212,70 @@ def run(
     35 us more per frame, both plants, than the compiled built-in laws); faults,
     disturbances, stops and outputs are the same.
     """
+    if plant == CONTINUOUS:
+        if law is not None:
+            raise AftcError("the continuous rung runs the scenario's own law only")
+        return run_continuous(scenario, bundle, linear_model, rate_hz)
     with threadpool_limits(1, user_api="blas"):  # an idle OpenBLAS thread spins on a core
-        loop = prepare_loop(scenario, plant, bundle, linear_model, envelope, law)
+        loop = prepare_loop(scenario, plant, bundle, linear_model, envelope, law, rate_hz, rung)
         count = loop.run()
     info = {**loop.info, "frames": count}
     return RunResult(scenario, loop.log.frame(count), loop.terminations, loop.plants, info)
+
+
+def run_continuous(
+    scenario: Scenario,
+    bundle: ModelBundle | None = None,
+    linear_model: str | None = None,
+    rate_hz: float | None = None,
+) -> RunResult:
+    """The ``continuous`` rung: the linear model as an ODE, logged at the frame times."""
+    bundle, model, gains = _resolved_inputs(scenario, bundle, linear_model)
+    point = bundle.trim_point
+    rate = rate_hz if rate_hz is not None else scenario_rate(scenario)
+    dt = point.dt if rate is None else 1.0 / check_rate(rate)
+    frames = int(round(scenario.duration_s / dt))
+    log = RunLog(frames, len(scenario.input_names), scenario.input_names, dt)
+    schedule = gains.gain_schedule() if gains else None
+    tables = law_tables(scenario, schedule, log.t, len(scenario.input_names))
+    sim = restore(point)
+    coords = paper_coordinates(point, sim.profile)
+    trim = np.array(coords.position_trim)
+    ref = scenario.faults.reference_deviation(coords.position_trim)
+    overrides = jsbsim_fault_overrides(scenario, sim, trim, ref)
+    switches = np.array(schedule.times[1:]) if schedule else np.zeros(0)
+    plant = ContinuousPlant(scenario, model, tables, ref, overrides, switches, log)
+    with threadpool_limits(1, user_api="blas"):
+        count = plant.run(log.t, integration_boundaries(scenario, overrides))
+    info = {
+        "bundle": str(bundle.directory),
+        "linear_model": model.method,
+        "gains": gains.gains_used if gains else [],
+        "dt": dt,
+        "rate_hz": 1.0 / dt,
+        "frames": count,
+        "solver": f"scipy solve_ivp {CONTINUOUS_METHOD}, rtol {RTOL:g}, atol {ATOL:g}",
+        "fault_injection": "continuous linear plant",
+        "law": scenario.law.kind,
+    }
+    frame = log.frame(count, {CONTINUOUS: PLANT_LINEAR})
+    return RunResult(scenario, frame, {CONTINUOUS: plant.termination}, (CONTINUOUS,), info)
+
+
+def integration_boundaries(scenario: Scenario, overrides: list) -> list[float]:
+    """Times where the continuous rung's right-hand side may jump."""
+    times = {t for t, _ in scenario.law.R_switches}
+    for f in scenario.faults.faults:
+        times.add(f.onset_s)
+        if f.end_s is not None:
+            times.add(f.end_s)
+        if f.stuck is not None and f.stuck.kind == "table":
+            times |= {f.onset_s + tk for tk in f.stuck.times}
+    for o in overrides:
+        times.add(o.onset_s)
+        if o.end_s is not None:
+            times.add(o.end_s)
+    return sorted(times)
 
 
 def run_and_save(

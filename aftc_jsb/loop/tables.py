@@ -55,27 +55,64 @@ def fault_tables(scenario: Scenario, t: np.ndarray, dt: float) -> FaultTables:
     return FaultTables(FT, changed, frames)
 
 
-def emulate_jsbsim_faults(
-    scenario: Scenario, tables: FaultTables, sim: Simulation, trim: np.ndarray, ref: np.ndarray,
-    t: np.ndarray,
-) -> np.ndarray:
-    """The linear plant's tables with JSBSim-only faults emulated on u_c: float (surface at
-    0), hardover (at the limit on the trim side), reduced position or rate limits."""
-    FT = tables.FT.copy()
+@dataclass(frozen=True)
+class FaultOverride:
+    """A JSBSim-only fault as the linear rungs emulate it on u_c, on input ``j``.
+
+    float/hardover: stuck (rho 0, sigma 1) at ``u_d``; position_limit: u_c clipped to
+    [lo, hi] (deviations); rate_limit: u_c's rate limited to ``rate``.
+    """
+
+    j: int
+    kind: str
+    onset_s: float
+    end_s: float | None
+    u_d: float = 0.0
+    lo: float = -np.inf
+    hi: float = np.inf
+    rate: float = np.inf
+
+    def active(self, t: float) -> bool:
+        """Whether it acts at time ``t``."""
+        return t >= self.onset_s and (self.end_s is None or t < self.end_s)
+
+
+def jsbsim_fault_overrides(
+    scenario: Scenario, sim: Simulation, trim: np.ndarray, ref: np.ndarray
+) -> list[FaultOverride]:
+    """The scenario's JSBSim-only faults as linear-plant overrides: float (surface at 0),
+    hardover (at the limit on the trim side), reduced position or rate limits."""
+    out = []
     for f in scenario.faults.jsbsim_only():
         j = scenario.input_names.index(f.actuator)
-        ch = sim.profile.channel(f.actuator)
-        on = (t >= f.onset_s) & ((t < f.end_s) if f.end_s is not None else True)
+        base = {"j": j, "kind": f.kind, "onset_s": f.onset_s, "end_s": f.end_s}
         if f.kind in ("float", "hardover"):
+            ch = sim.profile.channel(f.actuator)
             lo, hi = (sim.get(p) * ch.position_per_unit for p in ch.limits[:2])
             target = 0.0 if f.kind == "float" else (hi if trim[j] >= 0 else lo)
-            FT[FT_RHO, on, j], FT[FT_SIGMA, on, j] = 0.0, 1.0
-            FT[FT_UD, on, j] = target - trim[j] - ref[j]
+            out.append(FaultOverride(**base, u_d=target - trim[j] - ref[j]))
         elif f.kind == "position_limit":
             lo, hi = f.position_limits
-            FT[FT_LO, on, j], FT[FT_HI, on, j] = lo - trim[j], hi - trim[j]
+            out.append(FaultOverride(**base, lo=lo - trim[j], hi=hi - trim[j]))
         elif f.kind == "rate_limit":
-            FT[FT_RATE, on, j] = f.rate_limit
+            out.append(FaultOverride(**base, rate=f.rate_limit))
+    return out
+
+
+def emulate_jsbsim_faults(
+    tables: FaultTables, overrides: list[FaultOverride], t: np.ndarray
+) -> np.ndarray:
+    """The linear plant's fault tables: ``tables`` with the overrides applied per frame."""
+    FT = tables.FT.copy()
+    for o in overrides:
+        on = (t >= o.onset_s) & ((t < o.end_s) if o.end_s is not None else True)
+        j = o.j
+        if o.kind in ("float", "hardover"):
+            FT[FT_RHO, on, j], FT[FT_SIGMA, on, j], FT[FT_UD, on, j] = 0.0, 1.0, o.u_d
+        elif o.kind == "position_limit":
+            FT[FT_LO, on, j], FT[FT_HI, on, j] = o.lo, o.hi
+        elif o.kind == "rate_limit":
+            FT[FT_RATE, on, j] = o.rate
     return FT
 
 
