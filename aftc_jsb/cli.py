@@ -12,7 +12,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from aftc_jsb import __version__
+from aftc_jsb import __version__, interrupts
+from aftc_jsb.atomic import prepare_output_dir, prepare_output_file
 from aftc_jsb.errors import AftcError
 
 if TYPE_CHECKING:
@@ -36,6 +37,8 @@ def cmd_trim(args: argparse.Namespace) -> int:
     """Trim on the glide slope and print (and optionally save) the trim point."""
     from aftc_jsb.plant.trim import trim
 
+    if args.out:
+        prepare_output_file(args.out)
     point = trim(
         args.aircraft, args.speed_kt, args.gamma_deg, args.altitude_ft, dt=args.dt, mode=args.mode
     )
@@ -76,6 +79,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     """Trim -> linearise -> excite and log -> identify, into --out."""
     from aftc_jsb.pipeline import trim_and_identify
 
+    prepare_output_dir(args.out, files=bundle_files())
     res = trim_and_identify(
         args.aircraft,
         args.speed_kt,
@@ -84,6 +88,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         duration_s=args.duration,
         out=args.out,
         seed=args.seed,
+        dt=args.dt,
     )
     _print_identification(res)
     return 0
@@ -106,17 +111,23 @@ def cmd_learn(args: argparse.Namespace) -> int:
     """Learn K_t from logged streams; print it beside the model-based K."""
     import numpy as np
 
-    from aftc_jsb.learning import relative_gain_error
+    from aftc_jsb.learning import load_gain_matrix, relative_gain_error
+    from aftc_jsb.learning.bundle import save_gain
     from aftc_jsb.pipeline import learn_gain, model_gain_for
     from aftc_jsb.sysid.streams import load
 
+    if args.out:
+        prepare_output_file(args.out)
     meta = load(args.streams).metadata
     n, m = len(meta["state_names"]), len(meta["input_names"])
     Q = _matrix_arg(args.q, n, 10.0, "q")
     R = _matrix_arg(args.r, m, 1.0, "r")
-    result = learn_gain(args.streams, Q, R, method=args.method)
+    K0 = load_gain_matrix(args.k0, (m, n)) if args.k0 else None
+    result = learn_gain(
+        args.streams, Q, R, method=args.method, K0=K0, allow_partial=args.allow_partial
+    )
     if args.out:
-        result.save_json(args.out)
+        save_gain(result, args.out)
     np.set_printoptions(precision=4, suppress=True, linewidth=120)
     print(
         f"learned K_t ({result.method}, {result.iterations} iterations, "
@@ -135,17 +146,22 @@ def cmd_learn(args: argparse.Namespace) -> int:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a scenario on the 6-DOF, the linear reference or both; write the outputs."""
+    from aftc_jsb.loop.outputs import RUN_FILES
     from aftc_jsb.loop.runner import run_and_save
     from aftc_jsb.scenario.parse import load_scenario
 
     scenario = load_scenario(args.scenario)
+    prepare_output_dir(args.out, files=RUN_FILES)
     bundle = None
     if args.models:
         from aftc_jsb.learning.bundle import ModelBundle
 
         bundle = ModelBundle.open(args.models)
     law = load_law_factory(args.law) if args.law else None
-    _, paths = run_and_save(scenario, args.out, plant=args.plant, bundle=bundle, law=law)
+    _, paths = run_and_save(
+        scenario, args.out, plant=args.plant, bundle=bundle, law=law, rate_hz=args.rate_hz,
+        rung=args.rung,
+    )  # fmt: skip
     _print_run(paths)
     return 0
 
@@ -199,7 +215,7 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
 
     from aftc_jsb.learning.bundle import ModelBundle
     from aftc_jsb.loop.runner import run_and_save
-    from aftc_jsb.pipeline import learn_bundle_gains, trim_and_identify
+    from aftc_jsb.pipeline import trim_and_identify
     from aftc_jsb.scenario.parse import load_scenario
 
     scenarios = [load_scenario(name) for name in (args.scenario or DEFAULT_PIPELINE_SCENARIOS)]
@@ -214,6 +230,7 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
             raise AftcError(f"scenario {sc.name} flies another trim condition than {first.name}")
     out = Path(args.out)
     bundle_dir = Path(args.bundle) if args.bundle else out / "bundle"
+    _prepare_pipeline_outputs(out, bundle_dir, [] if args.no_run else scenarios)
     res = trim_and_identify(
         first.aircraft,
         first.speed_kt,
@@ -222,11 +239,11 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
         duration_s=args.duration,
         out=bundle_dir,
         seed=first.seed,
+        gains=_weights(scenarios),
     )
     _print_identification(res)
-    for Q, Rs in _weights(scenarios):
-        for path in learn_bundle_gains(bundle_dir, Q, Rs):
-            print(f"learned {path}")
+    for path in res.gains:
+        print(f"learned {path}")
     if args.no_run:
         return 0
     bundle = ModelBundle.open(bundle_dir)
@@ -238,6 +255,23 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
 
 
 DEFAULT_PIPELINE_SCENARIOS = ("paper-fig", "paper-fig-slow")
+
+
+def bundle_files() -> tuple[str, ...]:
+    """The files a model bundle folder holds (none of them may be a folder)."""
+    from aftc_jsb.learning import bundle as bnd
+
+    names = ("TRIM_FILE", "JACOBIAN_FILE", "IDENTIFIED_FILE", "BOTH_MODELS_FILE")
+    return tuple(str(getattr(bnd, n)) for n in names if hasattr(bnd, n))
+
+
+def _prepare_pipeline_outputs(out: Path, bundle_dir: Path, scenarios: Sequence[Scenario]) -> None:
+    """Every folder the pipeline writes, checked (and created) before the work."""
+    from aftc_jsb.loop.outputs import RUN_FILES
+
+    prepare_output_dir(bundle_dir, files=bundle_files(), what="bundle folder")
+    for sc in scenarios:
+        prepare_output_dir(out / sc.name, files=RUN_FILES)
 
 
 def _weights(scenarios: Sequence[Scenario]) -> list[tuple[np.ndarray, list[np.ndarray]]]:
@@ -267,6 +301,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     """Sweep x(0) (and fault severity) on both plants; validity table and report.md."""
     from aftc_jsb.analysis.compare import compare
 
+    prepare_output_dir(args.out)
     result = compare(
         args.scenario,
         scales=_numbers(args.scale, "--scale"),
@@ -292,10 +327,32 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_ladder(args: argparse.Namespace) -> int:
+    """The scenario on every rung of the realism ladder and rate; ladder.json, report.md."""
+    from aftc_jsb.analysis.ladder import run_ladder, write_ladder
+    from aftc_jsb.learning.bundle import ModelBundle
+    from aftc_jsb.scenario.parse import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    rates = _numbers(args.rates, "--rates")
+    bundle = ModelBundle.open(args.models) if args.models else None
+    result = run_ladder(scenario, tuple(rates), bundle, find_min_rate=not args.no_min_rate)
+    paths = write_ladder(result, args.out)
+    for row in result.rows:
+        print(f"{row['rung']:24s} {row['rate_hz']:7g} Hz  {row['termination']}")
+    rate = result.min_surviving_rate_hz
+    if not args.no_min_rate:
+        print(f"slowest surviving rate on the sampled rung: {rate:.0f} Hz" if rate else
+              "fails on the sampled rung even at 10 kHz")  # fmt: skip
+    print(f"report: {paths['report']}")
+    return 0
+
+
 def cmd_campaign(args: argparse.Namespace) -> int:
     """Expand a campaign spec into runs, execute them in parallel, collect one table."""
     from aftc_jsb.analysis.campaign import run_campaign
 
+    prepare_output_dir(args.out)
     table = run_campaign(
         args.spec,
         args.out,
@@ -303,6 +360,7 @@ def cmd_campaign(args: argparse.Namespace) -> int:
         scheduler=args.scheduler,
         progress=not args.quiet,
         save_logs=args.save_logs,
+        run_timeout_s=args.run_timeout,
     )
     failed = int((table["status"] != "ok").sum()) if "status" in table else 0
     print(f"{len(table)} runs, {failed} failed; wrote {args.out}")
@@ -341,6 +399,17 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--streams", required=True, help="streams folder (streams.parquet + .json)")
     p.add_argument("--method", default="vi", choices=["vi", "pi"])
+    p.add_argument(
+        "--k0",
+        metavar="FILE.json",
+        help="PI's stabilising start gain: a gain JSON with K, e.g. a learned VI gain "
+        "(default: the behaviour-policy gain recorded with the streams)",
+    )
+    p.add_argument(
+        "--allow-partial",
+        action="store_true",
+        help="learn from streams that stopped early (recorded in the result)",
+    )
     p.add_argument("--q", help="Q: a number (times I) or a comma-separated diagonal (default 10)")
     p.add_argument("--r", help="R: a number (times I) or a comma-separated diagonal (default 1)")
     p.add_argument("--out", help="write the learned gain (JSON) here")
@@ -350,8 +419,15 @@ def build_parser() -> argparse.ArgumentParser:
         "run", parents=[common], help="run a scenario headless; write log, summary, figures"
     )
     p.add_argument("scenario", help="shipped scenario name or TOML path")
-    p.add_argument("--plant", default="both", choices=["6dof", "linear", "both"])
+    p.add_argument("--plant", default="both", choices=["6dof", "linear", "both", "continuous"])
     p.add_argument("--models", help="model bundle folder (default: the scenario's)")
+    p.add_argument("--rate-hz", type=float, default=None, help="frame rate (default: bundle's)")
+    p.add_argument(
+        "--rung",
+        default="sampled",
+        choices=["sampled", "sampled+actuators", "sampled+actuators+delay"],
+        help="what the linear plant includes (the realism ladder)",
+    )
     p.add_argument(
         "--law",
         help="your own law: MODULE:FACTORY or FILE.py:FACTORY, a callable "
@@ -398,6 +474,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:port)")
     p.add_argument("--save-logs", action="store_true", help="also keep every run's outputs")
+    p.add_argument(
+        "--run-timeout",
+        type=float,
+        default=None,
+        help="wall-clock limit per run, s (default: the spec's run_timeout_s, else 600)",
+    )
     p.set_defaults(func=cmd_campaign)
 
     p = sub.add_parser(
@@ -409,21 +491,27 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point: run a subcommand; AftcError becomes one line and exit code 2."""
+    """Entry point: run a subcommand; AftcError becomes one line and exit code 2; SIGINT and
+    SIGTERM stop it cleanly (what is done is written) with exit code 130 and 143."""
     args = build_parser().parse_args(argv)
     from aftc_jsb.progress import set_quiet
 
     set_quiet(args.quiet)
+    restore = interrupts.install()
     try:
         return int(args.func(args))
     except AftcError as exc:
         print(f"aftc-jsb: error: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("aftc-jsb: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        what = exc.signal_name if isinstance(exc, interrupts.Interrupted) else "SIGINT"
+        note = getattr(exc, "note", "")
+        print(f"aftc-jsb: interrupted by {what}{'; ' + note if note else ''}", file=sys.stderr)
+        return interrupts.exit_code(exc)
     except BrokenPipeError:  # output piped into a reader that stopped (e.g. head)
         return 0
+    finally:
+        restore()
 
 
 if __name__ == "__main__":

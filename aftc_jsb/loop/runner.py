@@ -9,6 +9,7 @@ logged; the run goes on while the other plant flies.
 
 from __future__ import annotations
 
+import signal
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +17,8 @@ from pathlib import Path
 import numpy as np
 from threadpoolctl import threadpool_limits
 
+from aftc_jsb import interrupts
+from aftc_jsb.atomic import prepare_output_dir
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.closed_loop import ClosedLoop
@@ -23,7 +26,7 @@ from aftc_jsb.loop.continuous import ATOL, RTOL, ContinuousPlant
 from aftc_jsb.loop.continuous import METHOD as CONTINUOUS_METHOD
 from aftc_jsb.loop.law import AdaptiveLaw, ControlLaw, LqrLaw, NoControl
 from aftc_jsb.loop.layout import PLANT_LINEAR
-from aftc_jsb.loop.outputs import PLANTS, RunLog, RunResult, fault_onset, save_run
+from aftc_jsb.loop.outputs import PLANTS, RUN_FILES, RunLog, RunResult, fault_onset, save_run
 from aftc_jsb.loop.rungs import CONTINUOUS, SAMPLED, check_rate
 from aftc_jsb.loop.schedule import Schedule
 from aftc_jsb.loop.tables import jsbsim_fault_overrides, law_tables
@@ -145,8 +148,19 @@ def prepare_loop(
         "linear_rung": rung,
         "fault_injection": loop.injection_note(),
         "law": "external (Python)" if law else scenario.law.kind,
+        "input_limits": _input_limits(scenario.input_names, loop.limits),
     }
     return loop
+
+
+def _input_limits(names: tuple[str, ...], limits: np.ndarray | None) -> list[dict] | None:
+    """Each input's position limits as deviations from trim (JSON-ready; None if unknown)."""
+    if limits is None:
+        return None
+    return [
+        {"input": n, "min_dev": float(limits[0, j]), "max_dev": float(limits[1, j])}
+        for j, n in enumerate(names)
+    ]
 
 
 def _resolved_inputs(
@@ -284,7 +298,30 @@ def run_and_save(
     plant: str = "both",
     bundle: ModelBundle | None = None,
     law: LawFactory | None = None,
+    rate_hz: float | None = None,
+    rung: str = SAMPLED,
 ) -> tuple[RunResult, dict[str, Path]]:
-    """Run and write the outputs; a run that stops early still writes everything."""
-    result = run(scenario, plant=plant, bundle=bundle, law=law)
-    return result, save_run(result, out)
+    """Check ``out``, run, write the outputs; a run that stops early still writes everything.
+
+    An interrupted run (Ctrl-C, or SIGTERM under
+    :func:`aftc_jsb.interrupts.signals_as_interrupts`) stops at a frame boundary, writes its
+    outputs with termination ``interrupted by SIG... at t = ...`` and then raises
+    :class:`~aftc_jsb.interrupts.Interrupted`."""
+    prepare_output_dir(out, files=RUN_FILES)
+    mark = interrupts.received_count()
+    result = run(scenario, plant=plant, bundle=bundle, law=law, rate_hz=rate_hz, rung=rung)
+    stopped = [p for p, t in result.terminations.items() if t.startswith("interrupted")]
+    signum = interrupts.received_since(mark)
+    if stopped and signum is not None:
+        name = interrupts.signal_name(signum)
+        for p in stopped:
+            result.terminations[p] = result.terminations[p].replace(
+                "interrupted", f"interrupted by {name}", 1
+            )
+        result.info["interrupted_by"] = name
+    paths = save_run(result, out)
+    if stopped:
+        raise interrupts.Interrupted(
+            signal.SIGINT if signum is None else signum, note=f"outputs written to {out}"
+        )
+    return result, paths
