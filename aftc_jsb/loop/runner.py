@@ -178,7 +178,7 @@ def _resolved_inputs(
 
 def scenario_rate(scenario: Scenario) -> float | None:
     """The scenario's frame rate (``rate_hz``), or None for the bundle's."""
-    return getattr(scenario, "rate_hz", None)
+    return scenario.rate_hz
 
 
 CONDITION_TOLERANCE = 1e-6  # relative: a scenario's trim condition and its bundle's must agree

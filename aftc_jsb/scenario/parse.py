@@ -78,6 +78,7 @@ class Scenario:
     source: str = ""
     retrim: bool = False
     linear_model: str = "identified"
+    rate_hz: float | None = None  # frame rate; None: the bundle's (its trim point's dt)
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -124,6 +125,7 @@ class Scenario:
             "faults": self.faults.to_dict(),
             "disturbances": {**self.disturbance.to_dict(), "wind": self.wind.__dict__},
             "duration_s": self.duration_s,
+            "rate_hz": self.rate_hz,
             "seed": self.seed,
         }
 
@@ -271,6 +273,7 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
     description = top.string("description", "")
     duration = top.number("duration_s", 60.0, lo=0.0, hi=3600.0, strict_lo=True)
     seed = top.integer("seed", 0)
+    rate_hz = top.optional_number("rate_hz", lo=20.0, hi=10_000.0)
     ac = top.table("aircraft")
     aircraft = ac.string("name", "cvf")
     try:
@@ -310,6 +313,7 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
         source=source,
         retrim=retrim,
         linear_model=linear_model,
+        rate_hz=rate_hz,
     )
 
 

@@ -112,3 +112,17 @@ def test_the_delay_rung_applies_last_frames_actuator_output(bundle: ModelBundle)
     U_prev = np.vstack([np.zeros((1, U.shape[1])), U[:-1]])
     pred = X[:-1] @ plant.Phi.T + U_prev[:-1] @ plant.Gamma.T
     assert np.max(np.abs(pred - X[1:])) < 1e-9 * np.max(np.abs(X))
+
+
+def test_the_scenario_rate_key_sets_the_frame_rate(bundle: ModelBundle) -> None:
+    import tomllib
+
+    from aftc_jsb.scenario.parse import parse_scenario, scenarios_dir
+
+    raw = tomllib.loads((scenarios_dir() / "nominal.toml").read_text())
+    raw["rate_hz"], raw["duration_s"] = 240.0, 2.0
+    res = run(parse_scenario(raw), plant="linear", bundle=bundle)
+    assert res.info["rate_hz"] == 240.0 and len(res.log) == 480
+    raw["rate_hz"] = 12.0
+    with pytest.raises(AftcError, match="rate_hz"):
+        parse_scenario(raw)
