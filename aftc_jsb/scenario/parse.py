@@ -8,6 +8,7 @@ live in ``data/scenarios/`` and can be named without the path.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -79,6 +80,7 @@ class Scenario:
     retrim: bool = False
     linear_model: str = "identified"
     rate_hz: float | None = None  # frame rate; None: the bundle's (its trim point's dt)
+    G_angle_unit: str = "deg"  # how x2, x4 (deg in x) enter G(x): "deg" as is, "rad" converted
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -123,7 +125,11 @@ class Scenario:
                 "bound": law.bound,
             },
             "faults": self.faults.to_dict(),
-            "disturbances": {**self.disturbance.to_dict(), "wind": self.wind.__dict__},
+            "disturbances": {
+                **self.disturbance.to_dict(),
+                "G_angle_unit": self.G_angle_unit,
+                "wind": self.wind.__dict__,
+            },
             "duration_s": self.duration_s,
             "rate_hz": self.rate_hz,
             "seed": self.seed,
@@ -293,7 +299,7 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
     m = len(profile.input_names)
     law = _law(top.table("law"), m, duration)
     faults = _faults(top, profile.input_names, duration)
-    disturbance, wind = _disturbances(top.table("disturbances"), m, seed, duration)
+    disturbance, wind, angle_unit = _disturbances(top.table("disturbances"), m, seed, duration)
     top.done()
     return Scenario(
         name=name,
@@ -314,6 +320,7 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
         retrim=retrim,
         linear_model=linear_model,
         rate_hz=rate_hz,
+        G_angle_unit=angle_unit,
     )
 
 
@@ -425,10 +432,22 @@ def _stuck(sec: _Section) -> StuckValue:
     return value
 
 
+ANGLE_STATES = ("x2", "x4")  # dalpha, dtheta: degrees in x (docs/errata.md, item 6)
+_ANGLE_NAME = re.compile(r"\b(" + "|".join(ANGLE_STATES) + r")\b")
+
+
+def radians_reading(source: str) -> str:
+    """``source`` with x2 and x4 converted from degrees to radians before G uses them."""
+    return _ANGLE_NAME.sub(lambda m: f"({m.group(1)}*{math.pi / 180.0!r})", source)
+
+
 def _disturbances(
     sec: _Section, m: int, seed: int, duration: float
-) -> tuple[MatchedDisturbance, Wind]:
+) -> tuple[MatchedDisturbance, Wind, str]:
+    angle_unit = sec.string("G_angle_unit", "deg", choices=("deg", "rad"))
     G = sec.strings("G")
+    if angle_unit == "rad":
+        G = [radians_reading(g) for g in G]
     w = sec.strings("w")
     F_raw = sec._get("F", None)
     if F_raw is not None and not (
@@ -451,4 +470,4 @@ def _disturbances(
     )
     ws.done()
     sec.done()
-    return matched, wind
+    return matched, wind, angle_unit
