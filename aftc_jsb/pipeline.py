@@ -17,8 +17,8 @@ import scipy.linalg as sla
 from aftc_jsb.analysis.figures import figure_identification
 from aftc_jsb.atomic import write_json_atomic
 from aftc_jsb.errors import AftcError
-from aftc_jsb.learning import bundle as bnd
 from aftc_jsb.learning import LearnResult, build_learning_data, learn, model_based_gain
+from aftc_jsb.learning import bundle as bnd
 from aftc_jsb.plant.coords import STATE_NAMES
 from aftc_jsb.plant.linear_plant import discretize, simulate
 from aftc_jsb.plant.linearize import LinearModel, jacobian
@@ -33,6 +33,7 @@ from aftc_jsb.sysid.streams import save as save_streams
 # height mode and the phugoid bounded; off-policy learning allows any behaviour policy.
 BEHAVIOUR_Q = 1.0
 BEHAVIOUR_R = 10.0
+BEHAVIOUR_POLICY = f"LQR Q={BEHAVIOUR_Q:g} I, R={BEHAVIOUR_R:g} I on the Jacobian"
 # Exploration for identification and learning: strong enough at low frequency to excite the
 # phugoid and height modes, inside the envelope (peaks: de 1 deg, dc 2 deg, dp 8 %); random
 # phases spread the low tones over the whole descent (a Schroeder sweep bunches them).
@@ -59,7 +60,7 @@ class IdentifyResult:
 
 
 def behaviour_gain(model: LinearModel) -> np.ndarray:
-    """The data-collection feedback: a mild LQR (Q = I, R = 10 I) on the Jacobian."""
+    """The data-collection feedback: a mild LQR on the Jacobian (``BEHAVIOUR_POLICY``)."""
     A, Bm = model.a, model.b
     n, m = Bm.shape
     P = sla.solve_continuous_are(A, Bm, BEHAVIOUR_Q * np.eye(n), BEHAVIOUR_R * np.eye(m))
@@ -72,7 +73,7 @@ def trim_and_identify(
     gamma_deg: float | None = None,
     altitude_ft: float | None = None,
     duration_s: float = 120.0,
-    out: str | Path = "data/cvf",
+    out: str | Path = "out/bundle",
     seed: int = 0,
 ) -> IdentifyResult:
     """Trim, linearise, excite and log, identify; write everything into ``out``."""
@@ -85,7 +86,7 @@ def trim_and_identify(
         generate(spec),
         behaviour_gain(jac),
         reference=True,
-        description={**spec.to_dict(), "behaviour": "LQR Q=0.01 I, R=10 I on the Jacobian"},
+        description={**spec.to_dict(), "behaviour": BEHAVIOUR_POLICY},
     )
     point.save_json(out / bnd.TRIM_FILE)
     save_streams(streams, out / bnd.STREAMS_DIR)  # kept even when collection stopped early

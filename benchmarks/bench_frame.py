@@ -20,6 +20,7 @@ from threadpoolctl import threadpool_limits
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.runner import prepare_loop, run
 from aftc_jsb.plant.trim import restore
+from aftc_jsb.resources import bundle_dir
 from aftc_jsb.scenario.parse import load_scenario
 
 
@@ -63,7 +64,7 @@ def main() -> None:
     )
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
-    bundle = ModelBundle.open("data/cvf")
+    bundle = ModelBundle.open(bundle_dir())
     scenario = load_scenario(args.scenario)
     print(
         f"machine: {platform.processor() or platform.machine()}, "

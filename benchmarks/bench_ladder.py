@@ -26,7 +26,7 @@ from aftc_jsb.loop.outputs import RunLog
 from aftc_jsb.loop.runner import resolve_gains, run
 from aftc_jsb.loop.tables import law_tables
 from aftc_jsb.plant.coords import STATE_NAMES
-from aftc_jsb.plant.sim import repo_root
+from aftc_jsb.resources import bundle_dir
 from aftc_jsb.scenario.parse import load_scenario
 
 
@@ -64,7 +64,7 @@ def sampled_vs_continuous(bundle: ModelBundle) -> np.ndarray:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--bundle", default=str(repo_root() / "data" / "cvf"))
+    parser.add_argument("--bundle", default=str(bundle_dir()))
     bundle = ModelBundle.open(parser.parse_args().bundle)
     print(f"machine: {platform.machine()}, python {platform.python_version()}")
     err = continuous_vs_lsoda(bundle)

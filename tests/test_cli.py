@@ -53,9 +53,7 @@ def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, needle) ->
     assert not out.exists()
 
 
-def test_run_with_a_law_from_a_file(tmp_path) -> None:
-    from pathlib import Path
-
+def test_run_with_a_law_from_a_file(tmp_path, shipped_bundle) -> None:
     from aftc_jsb.scenario.parse import scenarios_dir
 
     law_file = tmp_path / "mylaw.py"
@@ -68,7 +66,7 @@ def test_run_with_a_law_from_a_file(tmp_path) -> None:
     text = text.replace("duration_s = 60.0", "duration_s = 2.0").replace(
         "onset_s = 15.0", "onset_s = 1.0"
     )
-    text = text.replace('models = "data/cvf"', f'models = "{Path("data/cvf").resolve()}"')
+    text = text.replace('models = "data/cvf"', f'models = "{shipped_bundle}"')
     patched = tmp_path / "short.toml"
     patched.write_text(text)
     ok = run_cli("run", str(patched), "--law", f"{law_file}:half", "--out", str(tmp_path / "o"))

@@ -93,7 +93,7 @@ def test_identify_cli_finishes_within_a_minute(tmp_path) -> None:
     assert "eigenvalues" in res.stdout and elapsed < 60.0
 
 
-def test_learn_cli_prints_learned_and_model_based_gains(tmp_path) -> None:
+def test_learn_cli_prints_learned_and_model_based_gains(tmp_path, shipped_bundle) -> None:
     out = tmp_path / "K.json"
     res = subprocess.run(
         [
@@ -102,7 +102,7 @@ def test_learn_cli_prints_learned_and_model_based_gains(tmp_path) -> None:
             "aftc_jsb.cli",
             "learn",
             "--streams",
-            "data/cvf/streams",
+            str(shipped_bundle / "streams"),
             "--r",
             "0.01",
             "--out",
@@ -118,7 +118,7 @@ def test_learn_cli_prints_learned_and_model_based_gains(tmp_path) -> None:
     assert np.allclose(saved["R"], 0.01 * np.eye(3))
 
 
-def test_learn_cli_bad_weights_exit_2() -> None:
+def test_learn_cli_bad_weights_exit_2(shipped_bundle) -> None:
     res = subprocess.run(
         [
             sys.executable,
@@ -126,7 +126,7 @@ def test_learn_cli_bad_weights_exit_2() -> None:
             "aftc_jsb.cli",
             "learn",
             "--streams",
-            "data/cvf/streams",
+            str(shipped_bundle / "streams"),
             "--r",
             "-1",
         ],

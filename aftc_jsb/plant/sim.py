@@ -23,6 +23,7 @@ from typing import Any
 import jsbsim
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.resources import aircraft_dir, profiles_dir
 from aftc_jsb.validate import check_keys, read_toml, require_keys
 
 jsbsim.FGJSBBase().debug_lvl = 0
@@ -57,23 +58,6 @@ TRIM_CONTROLS: tuple[str, ...] = (
 # Engine states restored exactly (turbine spools); those absent for a model are skipped.
 ENGINE_STATES: tuple[str, ...] = ("n1", "n2")
 TRIM_MODES: dict[str, int] = {"longitudinal": 0, "full": 1}
-
-
-def repo_root() -> Path:
-    """The checkout holding ``aircraft/`` and ``data/`` (or ``$AFTC_JSB_ROOT``)."""
-    env = os.environ.get("AFTC_JSB_ROOT")
-    root = Path(env) if env else Path(__file__).resolve().parents[2]
-    if not (root / "aircraft" / "profiles").is_dir():
-        raise AftcError(
-            f"aircraft/profiles not found under {root}: install with 'pip install -e .' "
-            "from the checkout or set AFTC_JSB_ROOT"
-        )
-    return root
-
-
-def aircraft_dir() -> Path:
-    """The folder of our own JSBSim aircraft and of the profiles."""
-    return repo_root() / "aircraft"
 
 
 @dataclass(frozen=True)
@@ -159,14 +143,14 @@ _INPUT_KEYS = {
 
 def available_aircraft() -> list[str]:
     """Names of the aircraft that have a profile."""
-    return sorted(p.stem for p in (aircraft_dir() / "profiles").glob("*.toml"))
+    return sorted(p.stem for p in profiles_dir().glob("*.toml"))
 
 
 def load_profile(name_or_path: str) -> AircraftProfile:
     """Read and validate a profile by aircraft name or TOML path."""
     path = Path(name_or_path)
     if path.suffix != ".toml":
-        path = aircraft_dir() / "profiles" / f"{name_or_path}.toml"
+        path = profiles_dir() / f"{name_or_path}.toml"
         if not path.is_file():
             raise AftcError(
                 f"unknown aircraft '{name_or_path}': no profile {path.name} "

@@ -15,9 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from aftc_jsb import resources
 from aftc_jsb.errors import AftcError
 from aftc_jsb.plant.coords import STATE_NAMES
-from aftc_jsb.plant.sim import load_profile, repo_root
+from aftc_jsb.plant.sim import load_profile
 from aftc_jsb.scenario.disturbances import Expression, MatchedDisturbance, Wind
 from aftc_jsb.scenario.faults import FAULT_KINDS, ActuatorFault, FaultSet, StuckValue
 from aftc_jsb.validate import check_keys, finite, integer, read_toml
@@ -28,7 +29,7 @@ _MISSING = object()
 
 def scenarios_dir() -> Path:
     """Folder of the shipped scenarios."""
-    return repo_root() / "data" / "scenarios"
+    return resources.scenarios_dir()
 
 
 def shipped_scenarios() -> list[str]:
@@ -89,9 +90,11 @@ class Scenario:
         return self.faults.input_names
 
     def models_dir(self) -> Path:
-        """Folder with the trim point, linear models and learned gains this scenario uses."""
-        p = Path(self.models)
-        return p if p.is_absolute() else repo_root() / p
+        """Folder with the trim point, linear models and learned gains this scenario uses.
+
+        An existing path is used as it is; otherwise ``data/cvf`` or ``cvf`` is the shipped one.
+        """
+        return resources.bundle_path(self.models)
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved scenario as plain data."""

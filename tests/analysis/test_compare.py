@@ -23,8 +23,8 @@ from aftc_jsb.scenario.parse import load_scenario
 
 
 @pytest.fixture(scope="module")
-def bundle() -> ModelBundle:
-    return ModelBundle.open("data/cvf")
+def bundle(shipped_bundle) -> ModelBundle:
+    return ModelBundle.open(shipped_bundle)
 
 
 def _states(log: pd.DataFrame, plant: str) -> np.ndarray:

@@ -14,13 +14,12 @@ from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.rungs import RUNGS
 from aftc_jsb.loop.runner import resolve_gains
 from aftc_jsb.plant.linear_plant import discretize
-from aftc_jsb.plant.sim import repo_root
 from aftc_jsb.scenario.parse import load_scenario
 
 
 @pytest.fixture(scope="module")
-def bundle() -> ModelBundle:
-    return ModelBundle.open(repo_root() / "data" / "cvf")
+def bundle(shipped_bundle) -> ModelBundle:
+    return ModelBundle.open(shipped_bundle)
 
 
 @pytest.mark.parametrize("rate", [120.0, 480.0])

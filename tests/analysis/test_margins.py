@@ -15,8 +15,8 @@ from aftc_jsb.learning.bundle import ModelBundle
 
 
 @pytest.fixture(scope="module")
-def bundle() -> ModelBundle:
-    return ModelBundle.open("data/cvf")
+def bundle(shipped_bundle) -> ModelBundle:
+    return ModelBundle.open(shipped_bundle)
 
 
 def _lagged_delayed(A: np.ndarray, B: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:

@@ -16,15 +16,15 @@ def test_gain_file_names() -> None:
     assert other.startswith("K_t_Q") and other != gain_filename(np.eye(5), np.eye(3))
 
 
-def test_shipped_bundle_is_consistent() -> None:
-    bundle = ModelBundle.open("data/cvf")
+def test_shipped_bundle_is_consistent(shipped_bundle) -> None:
+    bundle = ModelBundle.open(shipped_bundle)
     K = bundle.gain(10 * np.eye(5), np.eye(3)).K
     A, B = bundle.linear_model("jacobian").a, bundle.linear_model("jacobian").b
     assert np.linalg.eigvals(A - B @ K).real.max() < 0
 
 
-def test_missing_bundle_and_model_are_named(tmp_path) -> None:
+def test_missing_bundle_and_model_are_named(tmp_path, shipped_bundle) -> None:
     with pytest.raises(AftcError, match="has no trim_point.json"):
         ModelBundle.open(tmp_path)
     with pytest.raises(AftcError, match="linear model must be"):
-        ModelBundle.open("data/cvf").linear_model("magic")
+        ModelBundle.open(shipped_bundle).linear_model("magic")

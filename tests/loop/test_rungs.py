@@ -13,13 +13,12 @@ from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.runner import resolve_gains, run
 from aftc_jsb.plant.coords import STATE_NAMES
-from aftc_jsb.plant.sim import repo_root
 from aftc_jsb.scenario.parse import load_scenario
 
 
 @pytest.fixture(scope="module")
-def bundle() -> ModelBundle:
-    return ModelBundle.open(repo_root() / "data" / "cvf")
+def bundle(shipped_bundle) -> ModelBundle:
+    return ModelBundle.open(shipped_bundle)
 
 
 def _states(result, plant: str) -> np.ndarray:  # noqa: ANN001

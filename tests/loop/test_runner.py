@@ -17,8 +17,8 @@ from aftc_jsb.scenario.parse import load_scenario, parse_scenario, scenarios_dir
 
 
 @pytest.fixture(scope="module")
-def bundle() -> ModelBundle:
-    return ModelBundle.open("data/cvf")
+def bundle(shipped_bundle) -> ModelBundle:
+    return ModelBundle.open(shipped_bundle)
 
 
 def _scenario(name: str, **patch) -> object:  # noqa: ANN003
@@ -107,14 +107,14 @@ def test_a_gain_for_another_trim_is_refused_naming_the_file(bundle, tmp_path) ->
     import shutil
 
     copy = tmp_path / "bundle"
-    shutil.copytree("data/cvf", copy)
+    shutil.copytree(bundle.directory, copy)
     gain = copy / "gains" / "K_t_Q10_R1.json"
     raw = json.loads(gain.read_text())
     raw["provenance"]["trim_point"]["alpha_deg"] += 0.5
     gain.write_text(json.dumps(raw))
     with pytest.raises(AftcError, match=r"K_t_Q10_R1.json was made at another trim point"):
         run(load_scenario("nominal"), bundle=ModelBundle.open(copy))
-    shutil.copy("data/cvf/gains/K_t_Q10_R1.json", gain)
+    shutil.copy(bundle.directory / "gains" / "K_t_Q10_R1.json", gain)
     (copy / "gains" / "K_t_Q10_R0.01.json").unlink()
     with pytest.raises(AftcError, match=r"K_t_Q10_R0.01.json not found"):
         run(load_scenario("paper-fig"), bundle=ModelBundle.open(copy))

@@ -9,12 +9,12 @@ import numpy as np
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.plant.actuators import ACT_STATES, actuator_step, read_actuators
 from aftc_jsb.plant.coords import PlantIO, paper_coordinates
-from aftc_jsb.plant.sim import repo_root
 from aftc_jsb.plant.trim import restore
+from aftc_jsb.resources import bundle_dir
 
 
 def shipped_bundle_dir(aircraft: str):  # noqa: ANN201
-    return repo_root() / "data" / aircraft
+    return bundle_dir(aircraft)
 
 
 def test_read_actuators_finds_the_cvf_fcs_values() -> None:

@@ -11,6 +11,7 @@ import pytest
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.runner import run
+from aftc_jsb.resources import bundle_dir
 from aftc_jsb.scenario.disturbances import Expression, MatchedDisturbance, Wind
 from aftc_jsb.scenario.parse import parse_scenario, scenarios_dir
 
@@ -20,7 +21,7 @@ BASE = tomllib.loads((scenarios_dir() / "lqr-baseline.toml").read_text())
 
 def _alpha(wind: dict, duration: float = 8.0) -> tuple[np.ndarray, str]:
     raw = {**BASE, "duration_s": duration, "disturbances": {"wind": wind}}
-    res = run(parse_scenario(raw), plant="6dof", bundle=ModelBundle.open("data/cvf"))
+    res = run(parse_scenario(raw), plant="6dof", bundle=ModelBundle.open(bundle_dir()))
     return res.log["6dof.x_dalpha"].to_numpy(), res.terminations["6dof"]
 
 
