@@ -70,13 +70,29 @@ def nonnegative(name: str, value: Any) -> float:
     return v
 
 
-def integer(name: str, value: Any, minimum: int | None = None) -> int:
-    """An integer (bools and floats refused), optionally >= ``minimum``."""
+def integer(
+    name: str,
+    value: Any,
+    minimum: int | None = None,
+    maximum: int | None = None,
+    why: str = "",
+) -> int:
+    """An integer (bools and floats refused), optionally >= ``minimum`` and <= ``maximum``;
+    ``why`` (the reason for the range) is added to the message."""
+    reason = f" ({why})" if why else ""
     if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        if maximum is not None and minimum is not None:
+            raise AftcError(
+                f"{name} must be an integer in [{minimum}, {maximum}]{reason}, got {value!r}"
+            )
         raise AftcError(f"{name} must be an integer, got {value!r}")
     v = int(value)
+    if maximum is not None and minimum is not None and not minimum <= v <= maximum:
+        raise AftcError(f"{name} must be in [{minimum}, {maximum}]{reason}, got {v}")
     if minimum is not None and v < minimum:
-        raise AftcError(f"{name} must be >= {minimum}, got {v}")
+        raise AftcError(f"{name} must be >= {minimum}{reason}, got {v}")
+    if maximum is not None and v > maximum:
+        raise AftcError(f"{name} must be <= {maximum}{reason}, got {v}")
     return v
 
 

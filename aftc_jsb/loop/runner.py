@@ -149,6 +149,7 @@ def prepare_loop(
         "fault_injection": loop.injection_note(),
         "law": "external (Python)" if law else scenario.law.kind,
         "input_limits": _input_limits(scenario.input_names, loop.limits),
+        "turbulence_seed_jsbsim": scenario.wind.seed_read_back(loop.six and loop.six.sim),
     }
     return loop
 

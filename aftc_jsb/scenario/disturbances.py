@@ -25,12 +25,72 @@ from aftc_jsb.scenario.expression import (
     eval_G_packed,
     pack_expressions,
 )
-from aftc_jsb.validate import finite, nonnegative, positive
+from aftc_jsb.validate import finite, integer, nonnegative, positive
 
 __all__ = ["STATE_VARIABLES", "Expression", "MatchedDisturbance", "Wind"]
 
 KT_TO_FPS = 1.6878098571011957
+FT_PER_M = 1.0 / 0.3048
 TURBULENCE_SPEED = "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"
+RANDOM_SEED = "atmosphere/randomseed"
+
+# Seeds. JSBSim's FGWinds::SetRandomSeed(int) keeps the seed as an unsigned int and seeds a
+# std::default_random_engine with it (src/FGJSBBase.h, RandomNumberGenerator), which in
+# libstdc++ (the Linux wheels) is minstd_rand0: x <- 16807 x mod (2**31 - 1), seeded with
+# s mod (2**31 - 1), 0 replaced by 1. So 0, 1, 2**31 - 1, -1 and -2 (2**32 - 1, 2**32 - 2 as
+# unsigned) are one stream, and a double beyond the int range (1e20, 2**32 + 1) arrives
+# as INT_MIN. Its distinct streams are the states 1 .. 2**31 - 2: a scenario's seed s in
+# 0 .. SEED_MAX goes to JSBSim as s + 1, a bijection onto them (and one-to-one on any
+# engine, e.g. MSVC's mt19937). Anything else is refused.
+SEED_MAX = 2**31 - 3
+SEED_WHY = "JSBSim keeps a 32-bit seed and gets seed + 1"
+
+# Where JSBSim's MIL-F-8785C turbulence (atmosphere/turb-type 3) takes its intensity from:
+# src/models/atmosphere/FGWinds.cpp (unchanged from v1.3.1 to master), FGWinds::Run calls
+# Turbulence(in.AltitudeASL); lines 277-290: at h <= 1000 ft sigma = 0.1 windspeed_at_20ft
+# only; 1000 < h <= 2000 ft a linear blend of that and the severity's table; above 2000 ft
+# the table alone (the probability-of-exceedance curves of MIL-F-8785C Fig. 7, ft/s, below);
+# severity 0 turns the model off (line 262).
+LOW_ALTITUDE_FT = 1000.0
+BLEND_TOP_FT = 2000.0
+POE_ALTITUDES_FT = (500, 1750, 3750, 7500, 15e3, 25e3, 35e3, 45e3, 55e3, 65e3, 75e3, 80e3)
+POE_SIGMA_FPS = (
+    (3.2, 2.2, 1.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (4.2, 3.6, 3.3, 1.6, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (6.6, 6.9, 7.4, 6.7, 4.6, 2.7, 0.4, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (8.6, 9.6, 10.6, 10.1, 8.0, 6.6, 5.0, 4.2, 2.7, 0.0, 0.0, 0.0),
+    (11.8, 13.0, 16.0, 15.1, 11.6, 9.7, 8.1, 8.2, 7.9, 4.9, 3.2, 2.1),
+    (15.6, 17.6, 23.0, 23.6, 22.1, 20.0, 16.0, 15.1, 12.1, 7.9, 6.2, 5.1),
+    (18.7, 21.5, 28.4, 30.2, 30.7, 31.0, 25.2, 23.1, 17.5, 10.7, 8.4, 7.2),
+)
+
+
+def turbulence_sigma_fps(severity: int, windspeed_20ft_fps: float, h_ft: float) -> float:
+    """JSBSim's MIL-F-8785C vertical intensity sigma_w (ft/s) at ``h_ft`` (FGWinds.cpp)."""
+    if severity == 0:
+        return 0.0
+    h = max(h_ft, 10.0)
+    low = 0.1 * windspeed_20ft_fps
+    if h <= LOW_ALTITUDE_FT:
+        return low
+    table = float(np.interp(h, POE_ALTITUDES_FT, POE_SIGMA_FPS[severity - 1]))
+    if h <= BLEND_TOP_FT:
+        return low + (h - LOW_ALTITUDE_FT) / 1000.0 * (table - low)
+    return table
+
+
+def glide_path_band(
+    altitude_ft: float, speed_kt: float, gamma_deg: float, duration_s: float, dh0_m: float
+) -> tuple[float, float]:
+    """Lowest and highest altitude (ft) of the nominal path a run flies: from the trim
+    altitude plus x(0)'s dh, along gamma at the true airspeed (ISA; taken at the top of the
+    band, so the band is if anything too wide)."""
+    h0 = altitude_ft + dh0_m * FT_PER_M
+    sin_g = math.sin(math.radians(gamma_deg))
+    top = h0 + max(0.0, 2.0 * speed_kt * KT_TO_FPS * sin_g * duration_s)
+    density_ratio = max(1.0 - 6.8756e-6 * min(top, 36089.0), 0.1) ** 4.2559
+    dh = speed_kt * KT_TO_FPS / math.sqrt(density_ratio) * sin_g * duration_s
+    return min(h0, h0 + dh), max(h0, h0 + dh)
 
 
 @dataclass(frozen=True)
@@ -116,9 +176,55 @@ class Wind:
     def __post_init__(self) -> None:
         for name in ("steady_kt", "gust_kt", "turbulence_windspeed_20ft_kt"):
             nonnegative(f"disturbances.wind.{name}", getattr(self, name))
-        if not 0 <= self.turbulence_severity <= 7:
-            raise AftcError("disturbances.wind.turbulence_severity must be 0..7 (MIL-F-8785C)")
+        severity = integer("disturbances.wind.turbulence_severity", self.turbulence_severity)
+        if not 0 <= severity <= 7:
+            raise AftcError(
+                f"disturbances.wind.turbulence_severity must be 0..7 (MIL-F-8785C), got {severity}"
+            )
         positive("disturbances.wind.gust_duration_s", self.gust_duration_s)
+        integer("disturbances.wind.seed", self.seed, 0, SEED_MAX, SEED_WHY)
+
+    @property
+    def jsbsim_seed(self) -> int:
+        """The seed JSBSim gets (atmosphere/randomseed): ``seed + 1``, see :data:`SEED_MAX`."""
+        return self.seed + 1
+
+    def seed_read_back(self, sim: Any | None) -> int | None:
+        """The turbulence seed JSBSim holds, read back from ``sim`` (None: no turbulence)."""
+        if sim is None or not self.turbulence_severity:
+            return None
+        got = int(sim.get(RANDOM_SEED))
+        if got != self.jsbsim_seed:
+            raise AftcError(f"JSBSim holds turbulence seed {got}, not {self.jsbsim_seed}")
+        return got
+
+    def check_altitudes(self, low_ft: float, high_ft: float, where: str) -> None:
+        """Refuse turbulence settings that cannot act between ``low_ft`` and ``high_ft``
+        (the run's path; JSBSim's model by altitude: see :data:`LOW_ALTITUDE_FT`)."""
+        speed, severity = self.turbulence_windspeed_20ft_kt, self.turbulence_severity
+        band = f"{low_ft:.0f}-{high_ft:.0f} ft"
+        if speed and not severity:
+            raise AftcError(
+                f"{where}.turbulence_windspeed_20ft_kt: has no effect with turbulence_severity "
+                "= 0 (JSBSim's MIL-F-8785C turbulence is off)"
+            )
+        if speed and low_ft > BLEND_TOP_FT:
+            raise AftcError(
+                f"{where}.turbulence_windspeed_20ft_kt: has no effect on this run's path "
+                f"({band}): JSBSim's MIL-F-8785C model uses it only below {BLEND_TOP_FT:.0f} ft "
+                "(FGWinds.cpp); vary turbulence_severity, or fly lower"
+            )
+        heights = [low_ft, high_ft, LOW_ALTITUDE_FT, BLEND_TOP_FT, *POE_ALTITUDES_FT]
+        fps = speed * KT_TO_FPS
+        sigma = max(
+            turbulence_sigma_fps(severity, fps, h) for h in heights if low_ft <= h <= high_ft
+        )
+        if severity and sigma == 0.0:
+            raise AftcError(
+                f"{where}.turbulence_severity: {severity} gives no turbulence on this run's path "
+                f"({band}) in JSBSim's MIL-F-8785C model (below {LOW_ALTITUDE_FT:.0f} ft it "
+                "needs turbulence_windspeed_20ft_kt; high up, a higher severity)"
+            )
 
     @property
     def active(self) -> bool:
@@ -139,7 +245,7 @@ class Wind:
                     "atmosphere/turb-type": 3.0,
                     TURBULENCE_SPEED: self.turbulence_windspeed_20ft_kt * kt,
                     "atmosphere/turbulence/milspec/severity": float(self.turbulence_severity),
-                    "atmosphere/randomseed": float(self.seed),
+                    RANDOM_SEED: float(self.jsbsim_seed),
                 }
             )
         return settings

@@ -19,7 +19,7 @@ Semantics (IEEE-754 binary64, as numpy float64 with ``np.errstate(all="ignore")`
   here: the runner stops a plant whose state becomes non-finite ("diverged").
 - Domain errors give NaN: ``sqrt`` of a negative, ``sin/cos/tan`` of +-inf, ``0/0``,
   ``inf - inf``, ``0 * inf``, a negative number to a non-integer power.
-- Overflow gives +-inf: ``exp(1000)``, ``10**400``, ``1e308 * 10``.
+- Overflow gives +-inf: ``exp(x1)``, ``10**x1``, ``x1 * 10`` at ``x1 = 1e308``.
 - Division by zero: ``a / +-0`` is +-inf with the sign of ``a`` times the sign of the zero
   (``1 / -0.0 = -inf``); ``0 / 0`` and ``NaN / 0`` are NaN.
 - ``**`` is C99 ``pow``: ``0**-1 = inf``, ``(-0.0)**-1 = -inf``, ``a**0 = 1`` and
@@ -31,7 +31,16 @@ Semantics (IEEE-754 binary64, as numpy float64 with ``np.errstate(all="ignore")`
 
 Validation is at parse time, one-line :class:`~aftc_jsb.errors.AftcError` naming the
 expression: syntax, whitelist, unknown names, arity, non-finite or out-of-range literals,
-and the stack depth (:data:`STACK_DEPTH`).
+and bounds that make every parse take well under 100 ms whoever calls it (``check``,
+``run``, a campaign worker): at most :data:`MAX_CHARS` characters and :data:`MAX_TOKENS`
+tokens (both counted before Python's parser runs, so it never recurses deeper than that),
+:data:`MAX_NODES` operands and operations, :data:`MAX_NESTING` nesting levels (a left
+operand that is a binary operation does not nest, so a long sum is flat) and
+:data:`STACK_DEPTH` pending values. Constant magnitudes: a literal must be a finite float,
+and every constant part (an operation without variables) is evaluated once, in float64 by
+the evaluator below, and refused unless finite (``1e308*10``, ``9**9**9``, ``1/0``,
+``sqrt(-1)``). Nothing is folded in Python's unbounded integers; the program keeps its
+operations as written.
 
 Packed form (one float vector, what the frame kernel takes):
 ``[count, start_0, ..., start_count (= total), ops (total), operands (total)]``; starts
@@ -42,6 +51,7 @@ from __future__ import annotations
 
 import ast
 import math
+import re
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -54,7 +64,13 @@ from aftc_jsb.validate import finite
 
 STATE_VARIABLES = ("x1", "x2", "x3", "x4", "x5", "t")
 T_SLOT = 5  # the slot of t; x1..x5 are slots 0..4 (the kernel's x vector)
-STACK_DEPTH = 32
+STACK_DEPTH = 32  # pending values (the evaluator's stack)
+MAX_CHARS = 10_000  # source characters
+MAX_TOKENS = 1_500  # tokens, counted before Python's parser runs
+MAX_NODES = 1_000  # operands and operations (AST nodes)
+MAX_NESTING = 200  # nesting levels (a left operand that is a binary operation does not nest)
+_NUMBER = r"(?:\d[\d_]*(?:\.[\d_]*)?|\.\d[\d_]*)(?:[eE][+-]?\d[\d_]*)?[jJ]?"
+_TOKEN = re.compile(rf"{_NUMBER}|[^\W\d]\w*|\*\*|\S")
 
 # Opcodes. Leaves push one value, binary operators pop two and push one, unary ones replace.
 OP_CONST, OP_VAR = 0, 1
@@ -138,14 +154,18 @@ def _unary(op: int, v: float) -> float:
 
 
 @njit(cache=True)
-def eval_packed(P: np.ndarray, j: int, x: np.ndarray, t: float) -> float:
-    """Program ``j`` of the packed vector ``P`` at state ``x`` (x1..x5 = x[0:5]) and time ``t``."""
+def _execute(
+    P: np.ndarray, j: int, x: np.ndarray, t: float, stack: np.ndarray, trace: np.ndarray
+) -> float:
+    """Run program ``j`` of ``P``; if ``trace`` is not empty, ``trace[k]`` gets the top of the
+    stack after op ``k`` (the value of the subexpression that op completes)."""
     count = int(P[0])
     total = int(P[count + 1])
     o = count + 2
-    stack = np.empty(STACK_DEPTH)
+    first = o + int(P[1 + j])
+    tracing = trace.size > 0
     sp = 0
-    for i in range(o + int(P[1 + j]), o + int(P[2 + j])):
+    for i in range(first, o + int(P[2 + j])):
         op = int(P[i])
         if op == OP_CONST:
             stack[sp] = P[i + total]
@@ -159,7 +179,26 @@ def eval_packed(P: np.ndarray, j: int, x: np.ndarray, t: float) -> float:
             stack[sp - 1] = _binary(op, stack[sp - 1], stack[sp])
         else:
             stack[sp - 1] = _unary(op, stack[sp - 1])
+        if tracing:
+            trace[i - first] = stack[sp - 1]
     return stack[0]
+
+
+@njit(cache=True)
+def eval_packed(P: np.ndarray, j: int, x: np.ndarray, t: float) -> float:
+    """Program ``j`` of the packed vector ``P`` at state ``x`` (x1..x5 = x[0:5]) and time ``t``."""
+    stack = np.empty(STACK_DEPTH)
+    return _execute(P, j, x, t, stack, stack[:0])
+
+
+@njit(cache=True)
+def trace_packed(P: np.ndarray, x: np.ndarray, t: float) -> np.ndarray:
+    """The value after each op of program 0 of ``P`` (the parse-time constant check)."""
+    count = int(P[0])
+    trace = np.empty(int(P[2]) - int(P[1]) if count > 0 else 0)
+    if count > 0:
+        _execute(P, 0, x, t, np.empty(STACK_DEPTH), trace)
+    return trace
 
 
 @njit(cache=True)
@@ -226,37 +265,102 @@ def _call(node: ast.Call, where: str, text: str) -> list[object]:
     return items
 
 
+Work = ast.expr | tuple[int, ast.expr | None]  # a node to emit, or (opcode, node it completes)
+
+
+def _items(item: ast.expr, where: str, text: str) -> list[Work]:
+    """The work items an operation or call expands to, in postfix order."""
+    if isinstance(item, ast.UnaryOp) and isinstance(item.op, ast.USub | ast.UAdd):
+        return [item.operand, (OP_NEG, item)] if isinstance(item.op, ast.USub) else [item.operand]
+    if isinstance(item, ast.BinOp) and type(item.op) in _BINOPS:
+        return [item.left, item.right, (_BINOPS[type(item.op)], item)]
+    if isinstance(item, ast.Call):
+        calls = _call(item, where, text)
+        last = len(calls) - 1
+        return [
+            (w, item if k == last else None) if isinstance(w, int) else w  # type: ignore[misc]
+            for k, w in enumerate(calls)
+        ]
+    what = type(item.op if isinstance(item, ast.BinOp | ast.UnaryOp) else item).__name__
+    raise AftcError(f"{where}: {_quote(text)} uses {what}, not allowed")
+
+
 def _emit(
     tree: ast.expr, slots: dict[str, int], where: str, text: str
-) -> tuple[list[int], list[float]]:
-    """Validate ``tree`` and emit its postfix program (iteratively: no recursion limit)."""
+) -> tuple[list[int], list[float], list[ast.expr | None]]:
+    """Validate ``tree`` and emit its postfix program (iteratively: no recursion limit), with
+    the node each op completes (None for the inner folds of min/max). Counts nodes and the
+    nesting depth (a left operand that is itself a binary operation does not nest: a long
+    sum is flat)."""
     ops: list[int] = []
     vals: list[float] = []
-    work: list[object] = [tree]  # AST nodes still to emit, or opcodes ready to append
+    ends: list[ast.expr | None] = []
+    work: list[tuple[Work, int]] = [(tree, 1)]
+    nodes = 0
     while work:
-        item = work.pop()
-        items: list[object] = []
-        leaf: tuple[int, float] | None = None
-        if isinstance(item, int):
-            leaf = (item, 0.0)
-        elif isinstance(item, ast.Constant):
-            leaf = (OP_CONST, _constant(item.value, where, text))
-        elif isinstance(item, ast.Name):
-            leaf = _name(item, slots, where, text)
-        elif isinstance(item, ast.UnaryOp) and isinstance(item.op, ast.USub | ast.UAdd):
-            items = [item.operand, OP_NEG] if isinstance(item.op, ast.USub) else [item.operand]
-        elif isinstance(item, ast.BinOp) and type(item.op) in _BINOPS:
-            items = [item.left, item.right, _BINOPS[type(item.op)]]
-        elif isinstance(item, ast.Call):
-            items = _call(item, where, text)
-        else:
-            what = type(item.op if isinstance(item, ast.BinOp | ast.UnaryOp) else item).__name__
-            raise AftcError(f"{where}: {_quote(text)} uses {what}, not allowed")
-        if leaf is not None:
-            ops.append(leaf[0])
-            vals.append(leaf[1])
-        work.extend(reversed(items))
-    return ops, vals
+        item, depth = work.pop()
+        if isinstance(item, tuple):
+            ops.append(item[0])
+            vals.append(0.0)
+            ends.append(item[1])
+            continue
+        nodes += 1
+        if nodes > MAX_NODES:
+            raise AftcError(
+                f"{where}: {_quote(text)} has more than {MAX_NODES:,} operands and operations"
+            )
+        if depth > MAX_NESTING:
+            raise AftcError(f"{where}: {_quote(text)} nests deeper than {MAX_NESTING} levels")
+        if isinstance(item, ast.Constant | ast.Name):
+            op, val = (
+                (OP_CONST, _constant(item.value, where, text))
+                if isinstance(item, ast.Constant)
+                else _name(item, slots, where, text)
+            )
+            ops.append(op)
+            vals.append(val)
+            ends.append(item)
+            continue
+        items = _items(item, where, text)
+        flat = isinstance(item, ast.BinOp) and isinstance(item.left, ast.BinOp)
+        work.extend(
+            (w, depth + (0 if flat and w is item.left else 1))  # type: ignore[union-attr]
+            for w in reversed(items)
+        )
+    return ops, vals, ends
+
+
+def _check_constants(
+    ops: Sequence[int],
+    vals: Sequence[float],
+    ends: Sequence[ast.expr | None],
+    where: str,
+    text: str,
+) -> None:
+    """Refuse a constant part (no variable in it) whose float64 value is not finite: ``1e308 *
+    10``, ``9**9**9``, ``1/0``, ``sqrt(-1)``. Evaluated once by the one evaluator, in float64:
+    nothing is folded with Python's unbounded integers, so nothing can explode."""
+    constant: list[bool] = []  # per pending value: whether it is a constant
+    compound = []  # op indices that complete a constant node with an operation in it
+    for i, op in enumerate(ops):
+        if op in _LEAVES:
+            constant.append(op == OP_CONST)
+            continue
+        if op in _BINARY:
+            b = constant.pop()
+            constant[-1] = constant[-1] and b
+        if constant[-1] and ends[i] is not None:
+            compound.append(i)
+    if not compound:
+        return
+    trace = trace_packed(_pack([(ops, vals)]), np.zeros(T_SLOT + 1), 0.0)
+    for i in compound:
+        if not math.isfinite(trace[i]):
+            part = ast.get_source_segment(text, ends[i]) or text  # type: ignore[arg-type]
+            raise AftcError(
+                f"{where}: {_quote(text)}: the constant part {_quote(part)} is {trace[i]} in "
+                "float64 (constants must stay finite)"
+            )
 
 
 def _stack_peak(ops: Sequence[int]) -> int:
@@ -282,6 +386,19 @@ def _source_text(source: object, where: str) -> str:
     raise AftcError(f"{where}: expected an expression string, got {type(source).__name__}")
 
 
+def _check_size(text: str, where: str) -> None:
+    """Refuse text too long for the bounds, before Python's parser sees it: with at most
+    :data:`MAX_TOKENS` tokens no parse nests deeper than that, far inside the parser's own
+    recursion limits from any caller."""
+    if len(text) > MAX_CHARS:
+        raise AftcError(
+            f"{where}: {_quote(text)} is {len(text):,} characters long (at most {MAX_CHARS:,})"
+        )
+    tokens = sum(1 for _ in _TOKEN.finditer(text))
+    if tokens > MAX_TOKENS:
+        raise AftcError(f"{where}: {_quote(text)} has {tokens:,} tokens (at most {MAX_TOKENS:,})")
+
+
 def compile_expression(
     source: object, variables: Sequence[str], where: str
 ) -> tuple[str, tuple[int, ...], tuple[float, ...]]:
@@ -290,6 +407,7 @@ def compile_expression(
     unknown = sorted(set(variables) - set(STATE_VARIABLES))
     if unknown:
         raise AftcError(f"{where}: variables {unknown} are not among {STATE_VARIABLES}")
+    _check_size(text, where)
     try:
         with warnings.catch_warnings():  # e.g. "invalid decimal literal": the error says it
             warnings.simplefilter("ignore", SyntaxWarning)
@@ -300,9 +418,10 @@ def compile_expression(
     except (RecursionError, MemoryError):
         raise AftcError(f"{where}: {_quote(text)} nests too deeply to parse") from None
     slots = {v: STATE_VARIABLES.index(v) for v in variables}
-    ops, vals = _emit(tree.body, slots, where, text)
+    ops, vals, ends = _emit(tree.body, slots, where, text)
     if _stack_peak(ops) > STACK_DEPTH:
         raise AftcError(f"{where}: {_quote(text)} nests deeper than {STACK_DEPTH} pending values")
+    _check_constants(ops, vals, ends, where, text)
     return text, tuple(ops), tuple(vals)
 
 

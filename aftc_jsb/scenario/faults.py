@@ -27,6 +27,23 @@ from aftc_jsb.validate import finite, nonnegative
 FAULT_KINDS = ("loss", "outage", "stuck", "hardover", "float", "rate_limit", "position_limit")
 STUCK_KINDS = ("constant", "ramp", "sine", "table")
 LAYER_KINDS = ("loss", "outage", "stuck")  # expressible by eq. 17 on any plant
+# The keys each kind reads (besides actuator, kind, onset_s, end_s); any other is refused,
+# not silently ignored.
+FAULT_KEYS = {
+    "loss": ("rho", "sigma"),
+    "outage": ("rho", "sigma"),
+    "stuck": ("rho", "sigma", "stuck"),
+    "hardover": (),
+    "float": (),
+    "rate_limit": ("rate_limit",),
+    "position_limit": ("position_limits",),
+}
+STUCK_KEYS = {
+    "constant": ("value",),
+    "ramp": ("value", "rate"),
+    "sine": ("value", "amplitude", "frequency_hz"),
+    "table": ("times", "values"),
+}
 
 
 @njit(cache=True)

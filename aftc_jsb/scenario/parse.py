@@ -19,8 +19,23 @@ from aftc_jsb import resources
 from aftc_jsb.errors import AftcError
 from aftc_jsb.plant.coords import STATE_NAMES
 from aftc_jsb.plant.sim import load_profile
-from aftc_jsb.scenario.disturbances import Expression, MatchedDisturbance, Wind
-from aftc_jsb.scenario.faults import FAULT_KINDS, ActuatorFault, FaultSet, StuckValue
+from aftc_jsb.scenario.disturbances import (
+    SEED_MAX,
+    SEED_WHY,
+    Expression,
+    MatchedDisturbance,
+    Wind,
+    glide_path_band,
+)
+from aftc_jsb.scenario.faults import (
+    FAULT_KEYS,
+    FAULT_KINDS,
+    STUCK_KEYS,
+    STUCK_KINDS,
+    ActuatorFault,
+    FaultSet,
+    StuckValue,
+)
 from aftc_jsb.validate import check_keys, finite, integer, read_toml
 
 LAW_KINDS = ("adaptive", "lqr", "none")
@@ -165,15 +180,30 @@ class _Section:
     ) -> float:
         value = finite(f"{self.where}.{key}", self._get(key, default))
         if value < lo or (strict_lo and value == lo) or value > hi:
-            bound = f"> {lo:g}" if strict_lo else f"in [{lo:g}, {hi:g}]"
-            raise AftcError(f"{self.where}.{key}: must be {bound}, got {value:g}")
+            raise AftcError(
+                f"{self.where}.{key}: must be {_bounds(lo, hi, strict_lo)}, got {value:g}"
+            )
         return value
 
     def optional_number(self, key: str, **kw: Any) -> float | None:
         return None if key not in self.raw else self.number(key, **kw)
 
-    def integer(self, key: str, default: Any = _MISSING) -> int:
-        return integer(f"{self.where}.{key}", self._get(key, default))
+    def integer(
+        self,
+        key: str,
+        default: Any = _MISSING,
+        lo: int | None = None,
+        hi: int | None = None,
+        why: str = "",
+    ) -> int:
+        return integer(f"{self.where}.{key}", self._get(key, default), lo, hi, why)
+
+    def numbers(self, key: str) -> tuple[float, ...]:
+        """A list of any length of finite numbers (empty when the key is left out)."""
+        value = self._get(key, [])
+        if not isinstance(value, list):
+            raise AftcError(f"{self.where}.{key}: expected a list of numbers, got {value!r}")
+        return tuple(finite(f"{self.where}.{key}[{i}]", v) for i, v in enumerate(value))
 
     def string(self, key: str, default: Any = _MISSING, choices: tuple[str, ...] = ()) -> str:
         value = self._get(key, default)
@@ -218,6 +248,15 @@ class _Section:
 
     def done(self) -> None:
         check_keys(self.where, self.raw, sorted(self.used))
+
+
+def _bounds(lo: float, hi: float, strict_lo: bool) -> str:
+    """The allowed range in words: "> 0", "in (0, 3600]", "in [0, 1]", ">= 0", "<= 5"."""
+    if math.isinf(hi):
+        return f"> {lo:g}" if strict_lo else f">= {lo:g}"
+    if math.isinf(lo):
+        return f"<= {hi:g}"
+    return f"in ({lo:g}, {hi:g}]" if strict_lo else f"in [{lo:g}, {hi:g}]"
 
 
 def _square(value: Any, size: int, where: str) -> tuple[tuple[float, ...], ...]:
@@ -281,7 +320,7 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
     name = top.string("name", default_name or "scenario")
     description = top.string("description", "")
     duration = top.number("duration_s", 60.0, lo=0.0, hi=3600.0, strict_lo=True)
-    seed = top.integer("seed", 0)
+    seed = top.integer("seed", 0, 0, SEED_MAX, SEED_WHY)
     rate_hz = top.optional_number("rate_hz", lo=20.0, hi=10_000.0)
     ac = top.table("aircraft")
     aircraft = ac.string("name", "cvf")
@@ -302,7 +341,10 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
     m = len(profile.input_names)
     law = _law(top.table("law"), m, duration)
     faults = _faults(top, profile.input_names, duration)
-    disturbance, wind, angle_unit = _disturbances(top.table("disturbances"), m, seed, duration)
+    band = glide_path_band(alt, speed, gamma, duration, x0[STATE_NAMES.index("dh")])
+    disturbance, wind, angle_unit = _disturbances(
+        top.table("disturbances"), m, seed, duration, band
+    )
     top.done()
     return Scenario(
         name=name,
@@ -345,7 +387,9 @@ def _law(sec: _Section, m: int, duration: float) -> LawSettings:
     gamma_raw = sec._get("gamma", 0.02)
     if isinstance(gamma_raw, bool) or not isinstance(gamma_raw, str | int | float):
         raise AftcError(f"{sec.where}.gamma: expected a number or an expression of t")
-    gamma = str(gamma_raw)
+    gamma = str(
+        finite(f"{sec.where}.gamma", gamma_raw) if isinstance(gamma_raw, float) else gamma_raw
+    )
     expr = Expression.parse(gamma, ("t",), f"{sec.where}.gamma")
     for t in np.linspace(0.0, duration, 7):
         g = expr(float(t))
@@ -390,6 +434,7 @@ def _faults(top: _Section, inputs: tuple[str, ...], duration: float) -> FaultSet
 def _fault(sec: _Section, inputs: tuple[str, ...], duration: float) -> ActuatorFault:
     actuator = sec.string("actuator", choices=inputs)
     kind = sec.string("kind", choices=FAULT_KINDS)
+    _only_keys(sec, kind, ("actuator", "kind", "onset_s", "end_s", *FAULT_KEYS[kind]), "fault")
     onset = sec.number("onset_s", lo=0.0)
     if onset >= duration:
         raise AftcError(f"{sec.where}.onset_s: {onset:g} s is not before the end ({duration:g} s)")
@@ -418,10 +463,24 @@ def _fault(sec: _Section, inputs: tuple[str, ...], duration: float) -> ActuatorF
     )
 
 
+def _only_keys(sec: _Section, kind: str, keys: tuple[str, ...], what: str) -> None:
+    """Refuse a known key that a ``kind`` of ``what`` does not read (it would be ignored)."""
+    unused = sorted(k for k in sec.raw if k not in keys)
+    known = [
+        k for k in unused if any(k in ks for ks in (*FAULT_KEYS.values(), *STUCK_KEYS.values()))
+    ]
+    if known:
+        raise AftcError(
+            f"{sec.where}.{known[0]}: does not apply to a {what} of kind {kind!r} "
+            f"(its keys: {', '.join(keys)})"
+        )
+
+
 def _stuck(sec: _Section) -> StuckValue:
-    kind = sec.string("kind", "constant")
-    times = sec.vector("times", len(sec.raw.get("times", []))) if "times" in sec.raw else ()
-    values = sec.vector("values", len(sec.raw.get("values", []))) if "values" in sec.raw else ()
+    kind = sec.string("kind", "constant", choices=STUCK_KINDS)
+    _only_keys(sec, kind, ("kind", *STUCK_KEYS[kind]), "stuck value")
+    times = sec.numbers("times")
+    values = sec.numbers("values")
     value = StuckValue(
         kind=kind,
         value=sec.number("value", 0.0),
@@ -445,7 +504,7 @@ def radians_reading(source: str) -> str:
 
 
 def _disturbances(
-    sec: _Section, m: int, seed: int, duration: float
+    sec: _Section, m: int, seed: int, duration: float, band: tuple[float, float]
 ) -> tuple[MatchedDisturbance, Wind, str]:
     angle_unit = sec.string("G_angle_unit", "deg", choices=("deg", "rad"))
     G = sec.strings("G")
@@ -467,10 +526,11 @@ def _disturbances(
         gust_start_s=ws.number("gust_start_s", 0.0, lo=0.0, hi=duration),
         gust_duration_s=ws.number("gust_duration_s", 2.0, lo=0.0, strict_lo=True),
         gust_direction=ws.vector("gust_direction", 3, [0.0, 0.0, 1.0]),
-        turbulence_severity=ws.integer("turbulence_severity", 0),
+        turbulence_severity=ws.integer("turbulence_severity", 0, 0, 7, "MIL-F-8785C"),
         turbulence_windspeed_20ft_kt=ws.number("turbulence_windspeed_20ft_kt", 0.0, lo=0.0),
-        seed=ws.integer("seed", seed),
+        seed=ws.integer("seed", seed, 0, SEED_MAX, SEED_WHY),
     )
     ws.done()
+    wind.check_altitudes(*band, where=ws.where)
     sec.done()
     return matched, wind, angle_unit

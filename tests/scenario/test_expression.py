@@ -139,11 +139,35 @@ _values = st.one_of(
 states = st.lists(_values, min_size=len(VARS), max_size=len(VARS))
 
 
+def _has_variable(tree: Tree) -> bool:
+    op, *args = tree
+    return op == "var" or (op not in ("num", "const") and any(_has_variable(a) for a in args))
+
+
+def bad_constant(tree: Tree) -> bool:
+    """Whether an operation without variables in ``tree`` is not finite: refused at parse."""
+    op, *args = tree
+    if op in ("num", "var", "const"):
+        return False
+    if any(bad_constant(a) for a in args):
+        return True
+    return not _has_variable(tree) and not np.isfinite(reference(tree, {}))
+
+
+def _refused_for_its_constant(source: str, variables: tuple[str, ...]) -> None:
+    with pytest.raises(AftcError, match="constants must stay finite"):
+        Expression.parse(source, variables, "G[0]")
+
+
 @SETTINGS
 @given(st.lists(trees, min_size=1, max_size=3), states)
 def test_random_expressions_match_the_reference(forest: list[Tree], values: list[float]) -> None:
     env = dict(zip(VARS, values, strict=True))
     sources = [render(tree) for tree in forest]
+    for tree, source in zip(forest, sources, strict=True):
+        if bad_constant(tree):  # e.g. 1e300 * 1e300: a constant that overflows is refused
+            _refused_for_its_constant(source, VARS)
+            return
     want = np.array([reference(tree, env) for tree in forest])
     python = np.array([Expression.parse(s, VARS, "G[0]")(*values) for s in sources])
     x = np.array([*values[:5], 7.0, -3.0])  # a work vector: only x[0:5] is read
@@ -157,6 +181,9 @@ def test_random_expressions_match_the_reference(forest: list[Tree], values: list
 @given(trees, st.floats(allow_nan=True, allow_infinity=True))
 def test_expressions_of_t_match_the_reference(tree: Tree, t: float) -> None:
     only_t = _only_t(tree)
+    if bad_constant(only_t):
+        _refused_for_its_constant(render(only_t), ("t",))
+        return
     env = dict.fromkeys(VARS, 0.0) | {"t": t}
     e = Expression.parse(render(only_t), ("t",), "w[0]")
     np.testing.assert_array_equal(e(t), reference(only_t, env))
@@ -239,7 +266,7 @@ def test_matched_disturbance_evaluates_through_the_same_programs() -> None:
         ("", "not an arithmetic expression"),
         ("x1\0", "not an arithmetic expression"),
         ("9" * 5000, "not an arithmetic expression"),
-        ("-" * 100_000 + "x1", "nests too deeply to parse"),
+        ("-" * 100_000 + "x1", "characters long (at most"),  # refused before parsing
         ("(" * 300 + "x1" + ")" * 300, "not an arithmetic expression"),
         ("(x1 + " * 40 + "x1" + ")" * 40, f"nests deeper than {STACK_DEPTH}"),
     ],

@@ -212,7 +212,8 @@ def _verdict(section: str, value: object) -> Verdict:
             return _malformed("duration_s", "R_switch", "onset_s")
         return _malformed("scenario.duration_s")
     if section == "seed":
-        ok = isinstance(value, int) and not isinstance(value, bool)
+        # an integer JSBSim can hold distinctly (it gets seed + 1): 0 .. 2**31 - 3
+        ok = isinstance(value, int) and not isinstance(value, bool) and 0 <= value < 2**31 - 2
         return (True, ()) if ok else _malformed("scenario.seed")
     if section == "fault_reference":
         return (True, ()) if value in ("trim", "zero") else _malformed("scenario.fault_reference")
@@ -267,3 +268,72 @@ def test_check_cli_exit_codes(tmp_path) -> None:
         [sys.executable, "-m", "aftc_jsb.cli", "check", "paper-fig"], capture_output=True, text=True
     )
     assert ok.returncode == 0 and '"paper-fig"' in ok.stdout
+
+
+# --- messages that name the real cause (issue 12, item 9) ----------------------------------
+
+
+def _stuck_fault(**keys: object) -> dict:
+    return {"actuator": "de", "kind": "stuck", "onset_s": 1.0, **keys}
+
+
+@pytest.mark.parametrize(
+    ("patch", "needle"),
+    [
+        (  # was a TypeError traceback (len() of a float)
+            {"faults": [_stuck_fault(stuck={"kind": "table", "times": 1.0, "values": 1.0})]},
+            "faults[0].stuck.times: expected a list of numbers, got 1.0",
+        ),
+        (
+            {"faults": [_stuck_fault(stuck={"kind": "table", "times": [0, 1], "values": 2})]},
+            "faults[0].stuck.values: expected a list of numbers, got 2",
+        ),
+        (
+            {"faults": [_stuck_fault(stuck={"kind": "table", "times": [0, "a"], "values": []})]},
+            "faults[0].stuck.times[1] must be a real number",
+        ),
+        ({"duration_s": 1e9}, "duration_s: must be in (0, 3600], got 1e+09"),  # was "> 0"
+        ({"duration_s": -1.0}, "duration_s: must be in (0, 3600], got -1"),
+        (  # was ignored without a word
+            {"faults": [_stuck_fault(stuck={"kind": "constant", "value": 1, "rate": 2})]},
+            "faults[0].stuck.rate: does not apply to a stuck value of kind 'constant'",
+        ),
+        (
+            {
+                "faults": [
+                    {"actuator": "de", "kind": "loss", "rho": 0.5, "onset_s": 1, "rate_limit": 5.0}
+                ]
+            },
+            "faults[0].rate_limit: does not apply to a fault of kind 'loss'",
+        ),
+        (  # was "scenario.faults[0]: stuck.kind must be one of ..."
+            {"faults": [_stuck_fault(stuck={"kind": "spline"})]},
+            "faults[0].stuck.kind: must be one of ('constant', 'ramp', 'sine', 'table')",
+        ),
+        (  # was "unknown name 'inf'"
+            {"law": {**BASE["law"], "gamma": math.inf}},
+            "law.gamma must be finite, got inf",
+        ),
+        (
+            {"disturbances": {"wind": {"turbulence_severity": 9}}},
+            "turbulence_severity must be in [0, 7] (MIL-F-8785C), got 9",
+        ),
+    ],
+)
+def test_messages_name_the_real_cause(patch: dict, needle: str) -> None:
+    with pytest.raises(AftcError) as err:
+        parse_scenario({**BASE, **patch})
+    assert needle in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_bad_stuck_table_through_the_cli_is_one_line_exit_2(tmp_path) -> None:
+    bad = tmp_path / "stuck.toml"
+    bad.write_text(
+        '[[faults]]\nactuator = "de"\nkind = "stuck"\nonset_s = 1.0\n'
+        'stuck = { kind = "table", times = 1.0, values = 1.0 }\n'
+    )
+    res = subprocess.run(
+        [sys.executable, "-m", "aftc_jsb.cli", "check", str(bad)], capture_output=True, text=True
+    )
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and "stuck.times" in res.stderr
