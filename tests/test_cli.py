@@ -75,3 +75,68 @@ def test_run_with_a_law_from_a_file(tmp_path, shipped_bundle) -> None:
     assert summary["info"]["law"] == "external (Python)"
     bad = run_cli("run", str(patched), "--law", f"{law_file}:missing", "--out", str(tmp_path))
     assert bad.returncode == 2 and "no callable 'missing'" in bad.stderr
+
+
+# --- output paths are checked before any work (issue 12, item 8) -----------------------------
+
+
+def _out_cases(tmp_path):  # noqa: ANN001, ANN202
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    run_dir = tmp_path / "run"
+    (run_dir / "summary.json").mkdir(parents=True)
+    spec = "data/campaigns/loss-severity.toml"
+    return {
+        "run-into-a-file": (("run", "fault-loss", "--out", str(afile)), str(afile)),
+        "run-under-a-file": (("run", "fault-loss", "--out", str(afile / "o")), str(afile)),
+        "run-file-is-a-folder": (
+            ("run", "fault-loss", "--out", str(run_dir)),
+            str(run_dir / "summary.json"),
+        ),
+        "trim-into-a-folder": (("trim", "--out", str(tmp_path)), "is a folder, expected a file"),
+        "trim-under-a-file": (("trim", "--out", str(afile / "t.json")), str(afile)),
+        "learn-into-a-folder": (
+            ("learn", "--streams", "data/cvf/streams", "--out", str(tmp_path)),
+            "is a folder, expected a file",
+        ),
+        "identify-under-a-file": (("identify", "--out", str(afile / "b")), str(afile)),
+        "compare-into-a-file": (("compare", "fault-loss", "--out", str(afile)), str(afile)),
+        "campaign-under-a-file": (("campaign", spec, "--out", str(afile / "c")), str(afile)),
+        "pipeline-under-a-file": (("pipeline", "--out", str(afile)), str(afile)),
+        "pipeline-bundle-under-a-file": (
+            ("pipeline", "--no-run", "--bundle", str(afile / "b")),
+            str(afile),
+        ),
+    }
+
+
+@pytest.mark.parametrize(
+    "case",
+    [
+        "run-into-a-file",
+        "run-under-a-file",
+        "run-file-is-a-folder",
+        "trim-into-a-folder",
+        "trim-under-a-file",
+        "learn-into-a-folder",
+        "identify-under-a-file",
+        "compare-into-a-file",
+        "campaign-under-a-file",
+        "pipeline-under-a-file",
+        "pipeline-bundle-under-a-file",
+    ],
+)
+def test_a_bad_output_path_is_one_line_exit_2_before_any_work(tmp_path, case) -> None:
+    import time
+
+    args, needle = _out_cases(tmp_path)[case]
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    t0 = time.perf_counter()
+    res = run_cli(*args, "-q")
+    elapsed = time.perf_counter() - t0
+    assert res.returncode == 2, res.stderr
+    assert needle in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1 and "Traceback" not in res.stderr
+    assert res.stdout == ""
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before  # nothing half-written
+    assert elapsed < 15.0, f"{case}: refused only after {elapsed:.1f} s (work done first?)"

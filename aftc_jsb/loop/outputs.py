@@ -13,7 +13,7 @@ import pandas as pd
 
 from aftc_jsb.analysis.figures import figure_estimates, figure_inputs, figure_states
 from aftc_jsb.analysis.metrics import run_summary
-from aftc_jsb.atomic import write_atomic, write_json_atomic
+from aftc_jsb.atomic import replace_as_set, write_atomic, write_json_atomic
 from aftc_jsb.loop.layout import (
     FT_RHO,
     FT_SIGMA,
@@ -128,9 +128,29 @@ def run_summary_dict(result: RunResult) -> dict[str, Any]:
     )
 
 
+RUN_FILES = (
+    "log.parquet",
+    "summary.json",
+    "fig1_estimates.png",
+    "fig2_states.png",
+    "fig3_inputs.png",
+)
+
+
 def save_run(result: RunResult, out: str | Path) -> dict[str, Path]:
-    """Write log.parquet, summary.json and the figures into ``out`` (atomically)."""
+    """Write log.parquet, summary.json and the figures into ``out`` as one set.
+
+    They are written into a staging folder and replace the previous run's files together
+    (:func:`aftc_jsb.atomic.replace_as_set`): an interrupt while writing leaves the previous
+    set as it was, never the new log beside the old figures."""
     out = Path(out)
+    with replace_as_set(out, retire=RUN_FILES) as stage:
+        staged = _write_run_files(result, stage)
+    return {key: out / path.name for key, path in staged.items()}
+
+
+def _write_run_files(result: RunResult, out: Path) -> dict[str, Path]:
+    """The files of :func:`save_run`, written (atomically) into ``out``."""
     sc = result.scenario
     paths = {
         "log": write_atomic(

@@ -401,3 +401,113 @@ def test_a_worker_crash_fails_only_its_run(tmp_path: Path, monkeypatch: pytest.M
     df = run_campaign(spec, tmp_path, workers=2, progress=False, plot=False, start_method="fork")
     assert list(df["status"]) == ["ok", "failed", "ok", "ok"]
     assert df.loc[1, "error"] == "worker process died during this run"
+
+
+# --- wall-clock limits and SIGTERM (issue 12, item 11) ---------------------------------------
+
+# base paper-fig-slow on the linear plant: 20 s runs take ~0.05 s, 900 s runs ~2.5 s.
+SLOW: dict[str, Any] = {
+    "name": "slow",
+    "base": "paper-fig-slow",
+    "plant": "linear",
+    "run_timeout_s": 0.7,
+    "grid": {"duration_s": [20.0, 900.0, 20.0]},
+}
+
+
+def test_the_run_timeout_is_a_spec_key_with_a_default() -> None:
+    assert parse_spec(RANDOM).run_timeout_s == 600.0
+    assert parse_spec(SLOW).to_dict()["run_timeout_s"] == 0.7
+    with pytest.raises(AftcError, match="run_timeout_s: expected a number of seconds > 0"):
+        parse_spec({**SLOW, "run_timeout_s": 0})
+
+
+def test_a_run_past_its_wall_clock_limit_is_a_failed_row(tmp_path: Path) -> None:
+    df = run_campaign(parse_spec(SLOW), tmp_path, workers=1, progress=False, plot=False)
+    assert list(df["status"]) == ["ok", "failed", "ok"]
+    assert df.loc[1, "error"] == "run exceeded the wall-clock limit run_timeout_s = 0.7 s"
+    assert 0.6 < df.loc[1, "wall_s"] < 2.0
+
+
+def _hang_on_r0001(task: dict[str, Any]) -> dict[str, Any]:
+    """execute_run, except that run r0001 hangs where SIGALRM cannot reach it."""
+    import signal
+    import time
+
+    from aftc_jsb.analysis.campaign import backends as campaign
+
+    if task["run_id"] == "r0001":
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGALRM})
+        time.sleep(60)
+    return campaign.__dict__["_real_execute_run"](task)
+
+
+def test_a_worker_that_hangs_past_the_limit_is_killed_and_the_rest_complete(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import multiprocessing
+    import time
+
+    from aftc_jsb.analysis.campaign import backends as campaign
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("needs the fork start method (the patched worker function is inherited)")
+    monkeypatch.setattr(campaign, "_real_execute_run", campaign.execute_run, raising=False)
+    monkeypatch.setattr(campaign, "execute_run", _hang_on_r0001)
+    monkeypatch.setattr(campaign, "HANG_GRACE_S", 0.5)
+    spec = parse_spec({**RANDOM, "run_timeout_s": 1.0, "random": {**RANDOM["random"], "n": 4}})
+    t0 = time.perf_counter()
+    df = run_campaign(spec, tmp_path, workers=2, progress=False, plot=False, start_method="fork")
+    assert time.perf_counter() - t0 < 40
+    assert list(df["status"]) == ["ok", "failed", "ok", "ok"]
+    assert df.loc[1, "error"].startswith("run exceeded the wall-clock limit run_timeout_s = 1 s")
+    assert "killed" in df.loc[1, "error"]
+
+
+def test_dask_times_out_a_run_and_goes_on(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    pytest.importorskip("distributed", reason="dask.distributed not installed (extra 'cluster')")
+    from distributed import LocalCluster
+
+    from aftc_jsb.analysis.campaign import backends as campaign
+
+    monkeypatch.setattr(campaign, "DASK_START_GRACE_S", 0.3)
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster:
+        df = run_campaign(parse_spec(SLOW), tmp_path, scheduler=cluster, progress=False, plot=False)
+    assert list(df["status"]) == ["ok", "failed", "ok"]
+    assert df.loc[1, "error"].startswith("run exceeded the wall-clock limit run_timeout_s = 0.7")
+
+
+def test_sigterm_keeps_the_finished_rows(tmp_path: Path) -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    spec = write_spec(
+        tmp_path / "s.toml",
+        {**SLOW, "run_timeout_s": 60.0, "grid": {"duration_s": [20.0] + [900.0] * 5}},
+    )
+    out = tmp_path / "out"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "aftc_jsb.cli", "campaign", str(spec), "--out", str(out)]
+        + ["--workers", "1", "--save-logs", "-q"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.monotonic() + 60
+    first = out / "runs" / "r0000" / "summary.json"
+    while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.5)  # the worker writes its log, then sends the row to the parent
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 143, stderr
+    assert "interrupted by SIGTERM" in stderr and "Traceback" not in stderr
+    df = pd.read_parquet(out / "summary.parquet")
+    assert len(df) == 6 and df.loc[0, "status"] == "ok"
+    assert "cancelled" in set(df["status"])
+    info = json.loads((out / "campaign.json").read_text())
+    assert info["backend"].endswith("(interrupted by SIGTERM)")

@@ -8,6 +8,7 @@ A campaign spec is a TOML file::
     plant = "both"               # 6dof | linear | both
     seed = 0                     # seeds the random samples (same seed, same samples)
     duration_s = 30.0            # optional: overrides the base scenario's duration
+    run_timeout_s = 600.0        # optional: wall-clock limit per run (default 600 s)
 
     [overrides]                  # optional: set before expanding (may create keys)
     "disturbances.wind.turbulence_severity" = 3
@@ -32,6 +33,16 @@ random paths must exist in the base scenario (after the overrides) and keep the 
 found there (number, string, boolean, list, table). A malformed spec stops at once with an
 :class:`AftcError` naming the file and the key; a combination the scenario validation rejects
 becomes a failed row whose error is that validation message.
+
+A run past ``run_timeout_s`` is a failed row ("run exceeded the wall-clock limit ...") and the
+campaign goes on. On the process pool the worker stops it itself (SIGALRM, within a frame);
+a worker that does not respond (stuck inside compiled code) is killed after twice the limit
+plus :data:`~.backends.HANG_GRACE_S` and replaced, and the other runs it held are re-run.
+On Dask the limit is a timeout on the future, counted from submission (at most one run per
+worker thread is in flight): the future is cancelled and its worker restarted (best effort;
+Dask cannot stop a running thread otherwise). SIGINT and SIGTERM (when turned into
+:class:`~aftc_jsb.interrupts.Interrupted`, as the CLI does) keep the finished rows: the table
+is written with the rest ``cancelled``, and the interrupt re-raised.
 
 Outputs in the campaign folder: ``summary.parquet`` and ``summary.csv`` (one row per run, sorted
 by run id; only ``wall_s`` varies between identical campaigns), ``campaign.png``,

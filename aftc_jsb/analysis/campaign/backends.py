@@ -3,7 +3,14 @@ start-up (one BLAS thread, Ctrl-C left to the parent, a short warm-up run), a lo
 pool that survives worker crashes, and a Dask cluster.
 
 Tasks and results are plain dicts (JSBSim objects are not picklable); a task holds
-``run_id``, ``scenario`` (the raw dict), ``plant``, ``source`` and ``log_dir``.
+``run_id``, ``scenario`` (the raw dict), ``plant``, ``source``, ``log_dir`` and ``timeout_s``.
+
+Wall-clock limits (``timeout_s``): in a pool worker, :func:`run_limited` arms SIGALRM and the
+run stops within a frame of the limit; a worker that does not answer (stuck in compiled code)
+is killed after ``2 timeout_s + HANG_GRACE_S`` from submission and the pool replaced. On Dask
+(tasks run in threads: no SIGALRM) the limit is a timeout on the future, from submission plus
+``DASK_START_GRACE_S``, with at most one run per worker thread in flight; the future is
+cancelled and its worker restarted (best effort).
 """
 
 from __future__ import annotations
@@ -35,6 +42,22 @@ Result = dict[str, Any]
 OnResult = Callable[[Result], None]
 
 _BUNDLES: dict[str, Any] = {}
+HANG_GRACE_S = 30.0  # pool: a worker silent this long past twice the limit is killed
+DASK_START_GRACE_S = 10.0  # Dask: submission to start, on top of the limit
+
+
+class RunTimeout(BaseException):
+    """A run's wall-clock limit passed (raised by SIGALRM in a pool worker). Not an
+    Exception, so that nothing on the way up mistakes it for the run's own failure."""
+
+
+def timeout_result(task: Task, elapsed_s: float | None = None, note: str = "") -> Result:
+    """The failed row of a run stopped at its wall-clock limit."""
+    res = failed_result(
+        task, f"run exceeded the wall-clock limit run_timeout_s = {task['timeout_s']:g} s{note}"
+    )
+    res["wall_s"] = elapsed_s
+    return res
 
 
 def one_line(exc: BaseException) -> str:
@@ -106,6 +129,31 @@ def execute_run(task: Task) -> Result:
     return out
 
 
+def _on_alarm(signum: int, frame: Any) -> None:
+    raise RunTimeout()
+
+
+def run_limited(task: Task) -> Result:
+    """:func:`execute_run` under the task's ``timeout_s`` (SIGALRM; only in a process's main
+    thread, elsewhere the caller enforces the limit). Never raises."""
+    limit = task.get("timeout_s")
+    usable = hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+    if not limit or not usable:
+        return execute_run(task)
+    t0 = time.perf_counter()
+    previous = signal.signal(signal.SIGALRM, _on_alarm)
+    try:
+        signal.setitimer(signal.ITIMER_REAL, float(limit))
+        try:
+            return execute_run(task)
+        finally:
+            signal.setitimer(signal.ITIMER_REAL, 0.0)
+    except RunTimeout:
+        return timeout_result(task, time.perf_counter() - t0)
+    finally:
+        signal.signal(signal.SIGALRM, previous)
+
+
 def limit_blas_threads(n: int = 1) -> list[str]:
     """Set the thread count of every BLAS loaded in this process (numpy's and scipy's own
     copies) through threadpoolctl; returns the paths of the libraries changed.
@@ -146,8 +194,10 @@ def _warm_worker(*warm: Any) -> int:
 
 
 def _init_worker() -> None:
-    """Worker start-up: leave Ctrl-C to the parent, one BLAS thread per process."""
+    """Worker start-up: leave Ctrl-C to the parent, SIGTERM ends the worker (not the
+    parent's handler, inherited by fork), one BLAS thread per process."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
     for name in BLAS_ENV:
         os.environ.setdefault(name, "1")
     with contextlib.suppress(Exception):
@@ -207,35 +257,81 @@ def _start_pool(ctx: Any, n: int, warm: tuple[Any, ...]) -> ProcessPoolExecutor:
     return pool
 
 
+def _kill_workers(pool: ProcessPoolExecutor) -> None:
+    """Kill the pool's worker processes (the pool breaks; its futures fail)."""
+    for proc in list((getattr(pool, "_processes", None) or {}).values()):
+        with contextlib.suppress(Exception):
+            proc.kill()
+
+
+def _poll_s(started: dict[Future, tuple[Task, float]]) -> float | None:
+    """Seconds until the first in-flight run is overdue (None: no limits)."""
+    deadlines = [
+        t0 + 2.0 * task["timeout_s"] + HANG_GRACE_S
+        for task, t0 in started.values()
+        if task.get("timeout_s")
+    ]
+    return max(0.01, min(deadlines) - time.monotonic()) if deadlines else None
+
+
+def _settle(fut: Future, task: Task, on_result: OnResult) -> bool:
+    """Report a finished future's result; False if its worker died (the run is lost)."""
+    try:
+        res = fut.result()
+    except BrokenProcessPool:
+        return False
+    except Exception as exc:  # e.g. a result that does not unpickle
+        res = failed_result(task, f"{type(exc).__name__}: {one_line(exc)}")
+    on_result(res)
+    return True
+
+
 def _drain(
     pool: ProcessPoolExecutor, pending: deque[Task], limit: int, on_result: OnResult
 ) -> list[Task]:
     """Feed ``pending`` to ``pool`` (at most ``limit`` in flight) until done or the pool breaks;
-    returns the runs that were in flight when it broke (empty if it did not)."""
-    inflight: dict[Future, Task] = {}
+    returns the runs that were in flight when it broke (empty if it did not). A run silent
+    past its hard deadline is a failed row and the pool is killed (see the module doc)."""
+    inflight: dict[Future, tuple[Task, float]] = {}
     while pending or inflight:
         while pending and len(inflight) < limit:
             task = pending.popleft()
             try:
-                inflight[pool.submit(execute_run, task)] = task
+                inflight[pool.submit(run_limited, task)] = (task, time.monotonic())
             except BrokenProcessPool:
                 pending.appendleft(task)
-                return list(inflight.values())
-        done, _ = wait(inflight, return_when=FIRST_COMPLETED)
-        lost = []
+                return [t for t, _ in inflight.values()]
+        done, _ = wait(inflight, timeout=_poll_s(inflight), return_when=FIRST_COMPLETED)
+        if not done and _expire(pool, inflight, on_result):
+            wait(inflight, timeout=10.0)  # the broken pool fails the rest
+            return [t for f, (t, _) in inflight.items() if not _settle(f, t, on_result)]
+        lost = [inflight[f][0] for f in done if not _settle(f, inflight[f][0], on_result)]
         for fut in done:
-            task = inflight.pop(fut)
-            try:
-                res = fut.result()
-            except BrokenProcessPool:
-                lost.append(task)
-                continue
-            except Exception as exc:  # e.g. a result that does not unpickle
-                res = failed_result(task, f"{type(exc).__name__}: {one_line(exc)}")
-            on_result(res)
+            del inflight[fut]
         if lost:
-            return lost + list(inflight.values())
+            return lost + [t for t, _ in inflight.values()]
     return []
+
+
+def _expire(
+    pool: ProcessPoolExecutor, inflight: dict[Future, tuple[Task, float]], on_result: OnResult
+) -> bool:
+    """Fail the runs past their hard deadline and kill the pool; whether there were any."""
+    now = time.monotonic()
+    hung = [
+        f
+        for f, (task, t0) in inflight.items()
+        if task.get("timeout_s") and now >= t0 + 2.0 * task["timeout_s"] + HANG_GRACE_S
+    ]
+    if not hung:
+        return False
+    for fut in hung:
+        task, t0 = inflight.pop(fut)
+        on_result(
+            timeout_result(task, now - t0, note="; the worker did not stop it and was killed")
+        )
+    _kill_workers(pool)
+    return True
 
 
 def run_pool(
@@ -262,6 +358,9 @@ def run_pool(
         timing.setdefault("pool_start_s", time.perf_counter() - t0)
         try:
             lost = _drain(pool, pending, 2 * workers, on_result)
+        except KeyboardInterrupt:  # SIGINT/SIGTERM: the runs in flight are dropped at once
+            _kill_workers(pool)
+            raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
         stalls = stalls + 1 if not lost and len(pending) == before else 0
@@ -272,6 +371,9 @@ def run_pool(
             try:
                 if _drain(single, deque([task]), 1, on_result):
                     on_result(failed_result(task, "worker process died during this run"))
+            except KeyboardInterrupt:
+                _kill_workers(single)
+                raise
             finally:
                 single.shutdown(wait=True, cancel_futures=True)
     timing["execute_s"] = time.perf_counter() - t0
@@ -314,26 +416,83 @@ def run_dask(
     Returns the back end's label (``dask <scheduler address>``)."""
     t0 = time.perf_counter()
     client, own = _dask_client(scheduler)
-    from distributed import as_completed
-
     label = f"dask {client.scheduler.address}"
     if tasks:
         with contextlib.suppress(Exception):
             client.run(_warm_worker, tasks[0]["scenario"], tasks[0]["plant"])
     timing["pool_start_s"] = time.perf_counter() - t0
-    futures = {}
+    warm = (tasks[0]["scenario"], tasks[0]["plant"]) if tasks else ()
     try:
-        futures = {client.submit(execute_run, t, pure=False): t for t in tasks}
-        for fut in as_completed(list(futures)):
-            task = futures[fut]
-            try:
-                on_result(fut.result())
-            except Exception as exc:  # KilledWorker, lost connection, ...
-                on_result(failed_result(task, f"dask: {type(exc).__name__}: {one_line(exc)}"))
+        _dask_drain(client, deque(tasks), on_result, warm)
     finally:
-        if futures:
-            client.cancel(list(futures))
         if own:
             client.close()
     timing["execute_s"] = time.perf_counter() - t0
     return label
+
+
+def _dask_drain(
+    client: Any, pending: deque[Task], on_result: OnResult, warm: tuple[Any, ...]
+) -> None:
+    """At most one run per worker thread in flight; each with a timeout from submission."""
+    from distributed import wait as dask_wait
+
+    cap = max(1, sum(client.nthreads().values()))
+    inflight: dict[Any, tuple[Task, float]] = {}
+    try:
+        while pending or inflight:
+            while pending and len(inflight) < cap:
+                task = pending.popleft()
+                fut = client.submit(run_limited, task, pure=False)
+                inflight[fut] = (task, time.monotonic())
+            try:
+                done = dask_wait(
+                    list(inflight), timeout=_dask_wait_s(inflight), return_when="FIRST_COMPLETED"
+                ).done
+            except TimeoutError:
+                done = set()
+            for fut in done:
+                task, _ = inflight.pop(fut)
+                try:
+                    on_result(fut.result())
+                except Exception as exc:  # KilledWorker, lost connection, ...
+                    on_result(failed_result(task, f"dask: {type(exc).__name__}: {one_line(exc)}"))
+            _dask_expire(client, inflight, on_result, warm)
+    finally:
+        if inflight:
+            client.cancel(list(inflight))
+
+
+def _dask_deadline(task: Task, t0: float) -> float | None:
+    limit = task.get("timeout_s")
+    return t0 + limit + DASK_START_GRACE_S if limit else None
+
+
+def _dask_wait_s(inflight: dict[Any, tuple[Task, float]]) -> float | None:
+    deadlines = [d for t, t0 in inflight.values() if (d := _dask_deadline(t, t0)) is not None]
+    return max(0.01, min(deadlines) - time.monotonic()) if deadlines else None
+
+
+def _dask_expire(
+    client: Any, inflight: dict[Any, tuple[Task, float]], on_result: OnResult, warm: tuple[Any, ...]
+) -> None:
+    """Runs past their deadline: failed rows; futures cancelled, their workers restarted (and
+    warmed up again, so that the next run does not pay the start-up costs)."""
+    now = time.monotonic()
+    late = [f for f, (t, t0) in inflight.items() if (_dask_deadline(t, t0) or now + 1) <= now]
+    if not late:
+        return
+    keys, busy = {f.key for f in late}, []
+    with contextlib.suppress(Exception):
+        busy = [w for w, held in client.processing().items() if keys.intersection(held)]
+    client.cancel(late)
+    for fut in late:
+        task, t0 = inflight.pop(fut)
+        on_result(timeout_result(task, now - t0, note="; cancelled on the Dask cluster"))
+    with contextlib.suppress(Exception):
+        if busy:
+            client.restart_workers(busy)
+            client.run(_warm_worker, *warm)  # restarted workers have new addresses
+        for fut in inflight:  # their clocks start again after the restart
+            task, _ = inflight[fut]
+            inflight[fut] = (task, time.monotonic())

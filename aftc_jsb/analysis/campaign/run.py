@@ -22,8 +22,9 @@ from aftc_jsb.analysis.campaign.backends import (
 from aftc_jsb.analysis.campaign.plots import plot_campaign
 from aftc_jsb.analysis.campaign.spec import CampaignSpec, RunSpec, expand, load_spec
 from aftc_jsb.analysis.campaign.table import build_table
-from aftc_jsb.atomic import write_atomic, write_json_atomic
+from aftc_jsb.atomic import prepare_output_dir, write_atomic, write_json_atomic
 from aftc_jsb.errors import AftcError
+from aftc_jsb.interrupts import Interrupted
 from aftc_jsb.progress import progress as progress_bar
 
 
@@ -54,7 +55,12 @@ class RunProgress:
             self._bar.close()
 
 
-def _tasks(spec: CampaignSpec, runs: list[RunSpec], out: Path, save_logs: bool) -> list[Task]:
+OUTPUT_FILES = ("summary.parquet", "summary.csv", "campaign.png", "campaign.json")
+
+
+def _tasks(
+    spec: CampaignSpec, runs: list[RunSpec], out: Path, save_logs: bool, timeout_s: float
+) -> list[Task]:
     """The runs as plain-data tasks for the workers."""
     return [
         {
@@ -63,6 +69,7 @@ def _tasks(spec: CampaignSpec, runs: list[RunSpec], out: Path, save_logs: bool) 
             "plant": spec.plant,
             "source": f"{spec.source or spec.name}#{r.run_id}",
             "log_dir": str((out / "runs" / r.run_id).resolve()) if save_logs else None,
+            "timeout_s": timeout_s,
         }
         for r in runs
     ]
@@ -77,6 +84,7 @@ def run_campaign(
     save_logs: bool = False,
     plot: bool = True,
     start_method: str | None = None,
+    run_timeout_s: float | None = None,
 ) -> pd.DataFrame:
     """Run every combination of the campaign; write the table, the figure and campaign.json.
 
@@ -84,16 +92,25 @@ def run_campaign(
     runs to a Dask cluster instead (an address such as ``tcp://host:8786``, a
     ``distributed.Client`` or a ``LocalCluster``); run its workers with one thread each. Runs
     that fail become ``status = "failed"`` rows; Ctrl-C writes the rows done so far (the rest
-    marked ``cancelled``) and re-raises. ``progress=False`` hides the progress bar.
+    marked ``cancelled``) and re-raises; so does SIGTERM under
+    :func:`aftc_jsb.interrupts.signals_as_interrupts` (the CLI installs it). Each run has a
+    wall-clock limit, ``run_timeout_s`` (default: the spec's, else 600 s): past it, it is a
+    failed row. ``progress=False`` hides the progress bar. ``out_dir`` is checked (and
+    created) before any run starts.
     """
     spec = spec if isinstance(spec, CampaignSpec) else load_spec(spec)
     if workers is not None and scheduler is not None:
         raise AftcError("workers sizes the local process pool; with a Dask scheduler leave it out")
     if workers is not None and (isinstance(workers, bool) or workers < 1):
         raise AftcError(f"workers must be >= 1, got {workers}")
-    out = Path(out_dir)
+    timeout = spec.run_timeout_s if run_timeout_s is None else run_timeout_s
+    if not (isinstance(timeout, int | float) and timeout > 0 and timeout < float("inf")):
+        raise AftcError(f"run_timeout_s must be a number of seconds > 0, got {timeout!r}")
+    out = prepare_output_dir(out_dir, files=OUTPUT_FILES, what="campaign folder")
+    if save_logs:
+        prepare_output_dir(out / "runs", what="campaign folder")
     runs = expand(spec)
-    tasks = _tasks(spec, runs, out, save_logs)
+    tasks = _tasks(spec, runs, out, save_logs, float(timeout))
     results: dict[str, Result] = {}
     bar = RunProgress(len(tasks), spec.name, enabled=progress)
 
@@ -111,10 +128,11 @@ def run_campaign(
             run_pool(tasks, n, method, on_result, timing)
         else:
             backend = run_dask(tasks, scheduler, on_result, timing)
-    except KeyboardInterrupt:  # keep what was done
+    except KeyboardInterrupt as exc:  # Ctrl-C or SIGTERM: keep what was done
         bar.close()
+        how = f" by {exc.signal_name}" if isinstance(exc, Interrupted) else ""
         df = build_table(spec, runs, results)
-        _write_outputs(spec, df, out, backend + " (interrupted)", timing, t0, plot=False)
+        _write_outputs(spec, df, out, f"{backend} (interrupted{how})", timing, t0, plot=False)
         raise
     bar.close()
     df = build_table(spec, runs, results)

@@ -37,6 +37,7 @@ SPEC_KEYS = (
     "plant",
     "seed",
     "duration_s",
+    "run_timeout_s",
     "overrides",
     "grid",
     "random",
@@ -45,6 +46,7 @@ SPEC_KEYS = (
 PLOT_KEYS = ("metric", "x", "y")
 DISTRIBUTIONS = ("uniform", "normal", "integers", "choice")
 MAX_RUNS = 100_000
+DEFAULT_RUN_TIMEOUT_S = 600.0  # wall-clock limit per run (a 60 s run takes about 1 s)
 
 Fail = Callable[[str, str], AftcError]
 T = TypeVar("T")
@@ -94,6 +96,7 @@ class CampaignSpec:
     n_random: int
     plot: PlotSettings = field(default_factory=PlotSettings)
     steps: dict[str, Steps] = field(default_factory=dict)
+    run_timeout_s: float = DEFAULT_RUN_TIMEOUT_S
 
     @property
     def plants(self) -> tuple[str, ...]:
@@ -132,6 +135,7 @@ class CampaignSpec:
             "plant": self.plant,
             "seed": self.seed,
             "duration_s": self.duration_s,
+            "run_timeout_s": self.run_timeout_s,
             "grid": self.grid,
             "random": {k: {d.kind: list(d.args)} for k, d in self.random.items()},
             "n_random": self.n_random if self.random else 0,
@@ -197,6 +201,13 @@ def parse_spec(raw: dict[str, Any], source: str | Path | None = None) -> Campaig
         random=random,
         n_random=n_random,
         steps=steps,
+        run_timeout_s=_checked(
+            positive,
+            "run_timeout_s",
+            raw.get("run_timeout_s", DEFAULT_RUN_TIMEOUT_S),
+            "a number of seconds > 0",
+            fail,
+        ),
     )
     if spec.size > MAX_RUNS:
         raise AftcError(f"{where}: {spec.size} runs is more than the limit of {MAX_RUNS}")
