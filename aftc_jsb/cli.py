@@ -144,6 +144,21 @@ def cmd_learn(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_learn_start(p: argparse.ArgumentParser) -> None:
+    """``learn``'s --k0 (PI's start gain) and --allow-partial."""
+    p.add_argument(
+        "--k0",
+        metavar="FILE.json",
+        help="PI's stabilising start gain: a gain JSON with K, e.g. a learned VI gain "
+        "(default: the behaviour-policy gain recorded with the streams)",
+    )
+    p.add_argument(
+        "--allow-partial",
+        action="store_true",
+        help="learn from streams that stopped early (recorded in the result)",
+    )
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a scenario on the 6-DOF, the linear reference or both; write the outputs."""
     from aftc_jsb.loop.outputs import RUN_FILES
@@ -399,17 +414,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--streams", required=True, help="streams folder (streams.parquet + .json)")
     p.add_argument("--method", default="vi", choices=["vi", "pi"])
-    p.add_argument(
-        "--k0",
-        metavar="FILE.json",
-        help="PI's stabilising start gain: a gain JSON with K, e.g. a learned VI gain "
-        "(default: the behaviour-policy gain recorded with the streams)",
-    )
-    p.add_argument(
-        "--allow-partial",
-        action="store_true",
-        help="learn from streams that stopped early (recorded in the result)",
-    )
+    _add_learn_start(p)
     p.add_argument("--q", help="Q: a number (times I) or a comma-separated diagonal (default 10)")
     p.add_argument("--r", help="R: a number (times I) or a comma-separated diagonal (default 1)")
     p.add_argument("--out", help="write the learned gain (JSON) here")

@@ -7,6 +7,8 @@ folder (see :mod:`aftc_jsb.learning.bundle`).
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,13 +21,15 @@ from aftc_jsb.atomic import write_json_atomic
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import LearnResult, build_learning_data, learn, model_based_gain
 from aftc_jsb.learning import bundle as bnd
+from aftc_jsb.learning import manifest as mf
 from aftc_jsb.plant.coords import STATE_NAMES
 from aftc_jsb.plant.linear_plant import discretize, simulate
 from aftc_jsb.plant.linearize import LinearModel, jacobian
+from aftc_jsb.plant.sim import DEFAULT_DT
 from aftc_jsb.plant.trim import TrimPoint, trim
 from aftc_jsb.sysid.excitation import ExcitationSpec, MultisineSpec, generate
 from aftc_jsb.sysid.identify import IdentifiedModel, compare_eigenvalues, identify
-from aftc_jsb.sysid.streams import Streams, collect
+from aftc_jsb.sysid.streams import PARQUET_RECORD, Streams, check_length, collect
 from aftc_jsb.sysid.streams import load as load_streams
 from aftc_jsb.sysid.streams import save as save_streams
 
@@ -57,6 +61,7 @@ class IdentifyResult:
     fit: IdentifiedModel
     eigen_comparison: dict[str, Any]
     streams: Streams
+    gains: tuple[Path, ...] = ()  # the K_t files learned into the bundle (``gains=``)
 
 
 def behaviour_gain(model: LinearModel) -> np.ndarray:
@@ -75,10 +80,44 @@ def trim_and_identify(
     duration_s: float = 120.0,
     out: str | Path = "out/bundle",
     seed: int = 0,
+    dt: float = DEFAULT_DT,
+    gains: Sequence[tuple[np.ndarray, Sequence[np.ndarray]]] = (),
+) -> IdentifyResult:
+    """Trim at frame time ``dt``, linearise, excite and log, identify, learn K_t for each
+    ``(Q, [R, ...])`` of ``gains``: a new bundle, built beside ``out`` and swapped in whole.
+
+    When collection stops early the bundle is left as it was and the streams are kept in
+    ``<out>.stopped/streams`` (for ``learn --allow-partial``).
+    """
+    out = Path(out)
+    check_length(duration_s, dt)  # before any work: a one-line refusal, no allocation
+    with mf.staged(out) as stage:
+        condition = (speed_kt, gamma_deg, altitude_ft)
+        res = _identify_into(stage, out, aircraft, condition, duration_s, seed, dt)
+        mf.write_manifest(stage)
+        learned = [p for Q, Rs in gains for p in learn_bundle_gains(stage, Q, list(Rs))]
+    return dataclasses.replace(
+        res, directory=out, gains=tuple(out / p.relative_to(stage) for p in learned)
+    )
+
+
+def stopped_streams_dir(out: str | Path) -> Path:
+    """Where streams that stopped early are kept: ``<out>.stopped/streams``."""
+    out = Path(out)
+    return out.with_name(f"{out.name}.stopped") / bnd.STREAMS_DIR
+
+
+def _identify_into(
+    out: Path,
+    final: Path,
+    aircraft: str,
+    condition: tuple[float | None, float | None, float | None],
+    duration_s: float,
+    seed: int,
+    dt: float,
 ) -> IdentifyResult:
     """Trim, linearise, excite and log, identify; write everything into ``out``."""
-    out = Path(out)
-    point = trim(aircraft, speed_kt, gamma_deg, altitude_ft)
+    point = trim(aircraft, *condition, dt=dt)
     jac = jacobian(point)
     spec = approach_excitation(jac.input_names, duration_s, seed, point.dt)
     streams = collect(
@@ -88,10 +127,14 @@ def trim_and_identify(
         reference=True,
         description={**spec.to_dict(), "behaviour": BEHAVIOUR_POLICY},
     )
-    point.save_json(out / bnd.TRIM_FILE)
-    save_streams(streams, out / bnd.STREAMS_DIR)  # kept even when collection stopped early
     if streams.termination != "completed":
-        raise AftcError(f"data collection stopped: {streams.termination} (streams kept in {out})")
+        kept = save_streams(streams, stopped_streams_dir(final))
+        raise AftcError(
+            f"data collection stopped: {streams.termination} (bundle {final} unchanged; "
+            f"streams kept in {kept})"
+        )
+    point.save_json(out / bnd.TRIM_FILE)
+    save_streams(streams, out / bnd.STREAMS_DIR)
     _, X, U = streams.arrays()
     fit = identify(
         X, U, point.dt, state_names=STATE_NAMES, input_names=jac.input_names, units=jac.units
@@ -204,16 +247,28 @@ def learn_gain(
     R: np.ndarray,
     method: str = "vi",
     K0: np.ndarray | None = None,
+    allow_partial: bool = False,
 ) -> LearnResult:
-    """Learn K_t for (Q, R) from logged streams (off-policy: no A, no B)."""
+    """Learn K_t for (Q, R) from logged streams (off-policy: no A, no B).
+
+    Streams that stopped early are refused unless ``allow_partial`` (then recorded in the
+    result). PI without ``K0`` starts from the behaviour-policy gain the streams record.
+    """
     streams = load_streams(streams_dir)
+    partial = streams.check_complete(allow_partial)
     meta = streams.metadata
     t, X, U = streams.arrays()
+    extra: dict[str, Any] = {"streams_sha256": meta[PARQUET_RECORD]["sha256"]}
+    if method == "pi" and K0 is None:
+        K0 = behaviour_k0(meta, streams_dir)
+        extra["K0"] = "behaviour-policy gain of the streams (sidecar behaviour_gain)"
+    if partial is not None:
+        extra["partial_streams"] = partial
     data = build_learning_data(
         t,
         X,
         U,
-        **LEARNER,
+        **_learner_settings(float(meta["dt"])),
         state_names=meta["state_names"],
         input_names=meta["input_names"],
         units=meta["units"],
@@ -221,10 +276,33 @@ def learn_gain(
             "streams": str(Path(streams_dir)),
             "trim_point": meta["trim_point"],
             "aircraft": meta["aircraft"],
-            "learner_input": meta["learner_input"],
+            "learner_input": meta.get("learner_input", ""),
         },
     )
-    return learn(data, Q, R, method=method, K0=K0)
+    result = learn(data, Q, R, method=method, K0=K0, provenance=extra)
+    if partial is not None:
+        result.notes.append(
+            f"learned from streams that stopped early (allow_partial): {partial['termination']}, "
+            f"{partial['frames']} of {partial['planned_frames']} frames"
+        )
+    return result
+
+
+def _learner_settings(dt: float) -> dict[str, Any]:
+    """LEARNER with its interval kept at the same length in seconds at frame time ``dt``."""
+    frames = max(int(round(LEARNER["interval_frames"] * DEFAULT_DT / dt)), 2)
+    return {**LEARNER, "interval_frames": frames}
+
+
+def behaviour_k0(meta: dict[str, Any], where: str | Path) -> np.ndarray:
+    """The behaviour-policy gain recorded with the streams: PI's default stabilising K_0."""
+    K_b = meta.get("behaviour_gain")
+    if K_b is None or not np.any(np.asarray(K_b, dtype=float)):
+        raise AftcError(
+            f"streams {where} record no behaviour-policy gain to start policy iteration from: "
+            "pass a stabilising K0 (--k0 FILE.json) or use --method vi"
+        )
+    return np.asarray(K_b, dtype=float)
 
 
 def model_gain_for(streams_dir: str | Path, Q: np.ndarray, R: np.ndarray) -> np.ndarray | None:
@@ -244,7 +322,5 @@ def learn_bundle_gains(
     paths = []
     for R in Rs:
         result = learn_gain(bundle.directory / bnd.STREAMS_DIR, Q, R, method=method)
-        path = bundle.gain_path(Q, R)
-        result.save_json(path)
-        paths.append(path)
+        paths.append(bnd.save_gain(result, bundle.gain_path(Q, R)))
     return paths

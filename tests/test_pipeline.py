@@ -13,6 +13,7 @@ import pytest
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import relative_gain_error
 from aftc_jsb.pipeline import learn_gain, model_gain_for, trim_and_identify
+from aftc_jsb.resources import bundle_dir
 from aftc_jsb.sysid.identify import classify_longitudinal_modes, identify
 
 
@@ -134,3 +135,58 @@ def test_learn_cli_bad_weights_exit_2(shipped_bundle) -> None:
         text=True,
     )
     assert res.returncode == 2 and "R" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_an_interrupted_pipeline_leaves_the_bundle_as_it_was(tmp_path, monkeypatch) -> None:  # noqa: ANN001
+    """Interrupted while learning: the old bundle stays whole, no temporary folder is left."""
+    import shutil
+
+    import aftc_jsb.pipeline as pl
+    from aftc_jsb.learning.bundle import ModelBundle
+
+    bundle = tmp_path / "bundle"
+    shutil.copytree(bundle_dir(), bundle)
+    before = {p: p.read_bytes() for p in bundle.rglob("*") if p.is_file()}
+
+    def interrupted(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(pl, "learn_bundle_gains", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        pl.trim_and_identify(
+            "cvf", duration_s=60.0, out=bundle, gains=[(10 * np.eye(5), [np.eye(3)])]
+        )
+    assert {p: p.read_bytes() for p in bundle.rglob("*") if p.is_file()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bundle"]
+    ModelBundle.open(bundle).gain(10 * np.eye(5), np.eye(3))
+
+
+def test_streams_that_stop_early_leave_the_bundle_and_are_kept(tmp_path, monkeypatch) -> None:  # noqa: ANN001
+    import shutil
+
+    import aftc_jsb.pipeline as pl
+    from aftc_jsb.sysid.streams import Streams, load
+
+    shipped = load(bundle_dir() / "streams")
+    meta = {**shipped.metadata, "n_frames": 7800, "termination": "ground at t = 65.000 s"}
+    monkeypatch.setattr(pl, "collect", lambda *a, **k: Streams(shipped.frame.iloc[:7800], meta))
+    bundle = tmp_path / "bundle"
+    shutil.copytree(bundle_dir(), bundle)
+    with pytest.raises(AftcError, match=r"stopped: ground at t = 65.000 s \(bundle .* unchanged"):
+        pl.trim_and_identify("cvf", duration_s=120.0, out=bundle)
+    kept = load(tmp_path / "bundle.stopped" / "streams")
+    assert len(kept.frame) == 7800 and kept.partial()["planned_frames"] == 14400
+    assert (bundle / "manifest.json").read_bytes() == (bundle_dir() / "manifest.json").read_bytes()
+
+
+def test_pipeline_gains_record_the_streams_they_came_from(identified) -> None:  # noqa: ANN001
+    from aftc_jsb.learning.bundle import ModelBundle
+    from aftc_jsb.pipeline import learn_bundle_gains
+
+    (path,) = learn_bundle_gains(identified.directory, 10 * np.eye(5), [np.eye(3)])
+    bundle = ModelBundle.open(identified.directory)
+    gain = bundle.gain(10 * np.eye(5), np.eye(3))
+    assert gain.provenance["streams_sha256"] == bundle.streams_sha256
+    assert bundle.manifest["files"][f"gains/{path.name}"]["derived_from"] == {
+        "streams/streams.parquet": bundle.streams_sha256
+    }

@@ -80,7 +80,7 @@ def plant_summary(
         "inputs": _input_summary(log, plant, inputs, alive, dt),
         "k4_hat": _bounds(log[f"{plant}.k4_hat"].to_numpy()[alive]),
         "k5_hat": _bounds(log[f"{plant}.k5_hat"].to_numpy()[alive]),
-        "converged": _converged(states),
+        "converged": _converged(states) and _all_finite(log, plant, inputs),
     }
 
 
@@ -111,8 +111,18 @@ def _bounds(a: np.ndarray) -> dict[str, float | None]:
 
 
 def _converged(states: dict[str, Any]) -> bool:
-    """Every state settled (within its band at the end and staying there)."""
+    """Every state settled (within its band at the end and staying there).
+
+    Non-finite data is never converged: ``plant_summary`` also needs every frame finite.
+    """
     return all(s["settling_time_after_fault_s"] is not None for s in states.values())
+
+
+def _all_finite(log: pd.DataFrame, plant: str, inputs: tuple[str, ...]) -> bool:
+    """Every state and command of the plant finite over the whole run (a stop or NaN: False)."""
+    cols = [f"{plant}.x_{s}" for s in STATE_NAMES] + [f"{plant}.ucmd_{s}" for s in inputs]
+    cols = [c for c in cols if c in log.columns]
+    return bool(len(log)) and bool(np.isfinite(log[cols].to_numpy(dtype=float)).all())
 
 
 def run_summary(

@@ -25,7 +25,7 @@ from aftc_jsb.learning.data import (
     learning_data_from_integrals,
     streams_arrays,
 )
-from aftc_jsb.learning.result import LearnResult, load_json
+from aftc_jsb.learning.result import LearnResult, load_gain_matrix, load_json
 from aftc_jsb.learning.riccati import model_based_gain, relative_gain_error, validate_weights
 from aftc_jsb.learning.settings import METHODS, LearnSettings
 from aftc_jsb.learning.solve import learn
@@ -41,6 +41,7 @@ __all__ = [
     "implied_model",
     "learn",
     "learning_data_from_integrals",
+    "load_gain_matrix",
     "load_json",
     "model_based_gain",
     "n_sym",

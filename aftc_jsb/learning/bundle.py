@@ -8,19 +8,26 @@ Layout::
     linear_model.json               both of them, as {"jacobian": ..., "identified": ...}
     streams/streams.parquet (+ .json)   the logged input/state streams
     gains/K_t_Q<q>_R<r>.json        learned K_t for each (Q, R)
+    manifest.json                   every file's SHA-256, size and inputs (``manifest``)
+
+Opening a bundle verifies its manifest, trim point and streams; a linear model or gain is
+verified when it is read. A bundle without a manifest is refused (with how to make one).
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass
+import os
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import LearnResult, load_json
+from aftc_jsb.learning import manifest as mf
 from aftc_jsb.plant.linearize import LinearModel
 from aftc_jsb.plant.trim import TrimPoint
 
@@ -50,17 +57,29 @@ class ModelBundle:
 
     directory: Path
     trim_point: TrimPoint
+    manifest: dict[str, Any] = field(default_factory=dict, repr=False)
 
     @classmethod
     def open(cls, directory: str | Path) -> ModelBundle:
-        """Open a bundle folder; its trim point must be there."""
+        """Open a bundle folder: manifest, trim point and streams present and verified."""
         d = Path(directory)
         if not (d / TRIM_FILE).is_file():
             raise AftcError(
                 f"model bundle {d} has no {TRIM_FILE}: run 'aftc-jsb pipeline' (or "
-                "'aftc-jsb identify --out {d}') first"
+                f"'aftc-jsb identify --out {d}') first"
             )
-        return cls(d, TrimPoint.load_json(d / TRIM_FILE))
+        manifest = mf.read_manifest(d)
+        for rel in (mf.TRIM, mf.STREAMS, mf.SIDECAR):
+            mf.verify_listed(d, manifest, rel)
+        return cls(d, TrimPoint.load_json(d / TRIM_FILE), manifest)
+
+    @property
+    def streams_sha256(self) -> str:
+        """SHA-256 of the bundle's ``streams/streams.parquet`` (what its gains came from)."""
+        return str(self.manifest["streams_sha256"])
+
+    def _verify(self, path: Path) -> None:
+        mf.verify_listed(self.directory, self.manifest, path.relative_to(self.directory).as_posix())
 
     def linear_model(self, which: str = "identified") -> LinearModel:
         """The Jacobian or the identified model."""
@@ -70,6 +89,7 @@ class ModelBundle:
         path = self.directory / files[which]
         if not path.is_file():
             raise AftcError(f"linear model file {path} not found")
+        self._verify(path)
         model = LinearModel.load_json(path)
         self._check_trim(path, model.trim_point)
         return model
@@ -93,6 +113,13 @@ class ModelBundle:
         self._check_trim(path, trim)
         if not (np.allclose(result.Q, Q) and np.allclose(result.R, R)):
             raise AftcError(f"learned K_t file {path} was learned for other Q, R")
+        self._verify(path)
+        learned = result.provenance.get("streams_sha256")
+        if learned is not None and learned != self.streams_sha256:
+            raise AftcError(
+                f"learned K_t file {path} was learned from other streams than "
+                f"{self.directory / STREAMS_DIR}: re-learn it"
+            )
         return result
 
     def _check_trim(self, path: Path, trim: dict) -> None:
@@ -107,3 +134,25 @@ class ModelBundle:
             raise AftcError(
                 f"{path} was made at another trim point than {self.directory / TRIM_FILE}"
             )
+
+
+def save_gain(result: LearnResult, path: str | os.PathLike[str]) -> Path:
+    """Write a learned K_t; inside a bundle's ``gains/`` also list it in the manifest.
+
+    A gain learned from other streams than that bundle's is refused before writing.
+    """
+    p = Path(path)
+    home = p.parent.parent
+    if p.parent.name != GAINS_DIR or not (home / mf.MANIFEST_FILE).is_file():
+        result.save_json(p)
+        return p
+    streams_sha = mf.read_manifest(home)["streams_sha256"]
+    learned = result.provenance.get("streams_sha256")
+    if learned != streams_sha:
+        raise AftcError(
+            f"{p}: this K_t was learned from other streams than {home / STREAMS_DIR} "
+            "(or records none): learn it from the bundle's streams"
+        )
+    result.save_json(p)
+    mf.add_file(home, f"{GAINS_DIR}/{p.name}", {mf.STREAMS: streams_sha})
+    return p

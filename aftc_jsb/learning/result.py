@@ -13,6 +13,7 @@ import numpy as np
 
 from aftc_jsb.atomic import write_json_atomic
 from aftc_jsb.errors import AftcError
+from aftc_jsb.validate import matrix
 
 _ARRAY_FIELDS = ("K", "P", "Q", "R", "offset")
 
@@ -117,3 +118,18 @@ class SolverOutput:
     history: list[float]  # |P_k+1 - P_k| per iteration
     residuals: list[float]  # relative least-squares residual per iteration
     notes: list[str] = field(default_factory=list)
+
+
+def load_gain_matrix(path: str | os.PathLike[str], shape: tuple[int, int]) -> np.ndarray:
+    """The ``K`` (m x n) of a gain JSON file (a saved LearnResult, or any ``{"K": ...}``)."""
+    name = os.fspath(path)
+    try:
+        with open(path, encoding="utf-8") as fh:
+            d = json.load(fh)
+    except OSError as exc:
+        raise AftcError(f"cannot read gain file {name}: {exc.strerror}") from None
+    except json.JSONDecodeError as exc:
+        raise AftcError(f"gain file {name} is not JSON: {exc}") from None
+    if not isinstance(d, dict) or "K" not in d:
+        raise AftcError(f"gain file {name} holds no K (a JSON object with key K)")
+    return matrix(f"K of {name}", d["K"], shape)

@@ -30,6 +30,7 @@ import pandas as pd
 
 from aftc_jsb.atomic import write_atomic, write_json_atomic
 from aftc_jsb.errors import AftcError
+from aftc_jsb.integrity import file_record, verify_file
 from aftc_jsb.plant.coords import (
     STATE_NAMES,
     STATE_PROPERTIES,
@@ -40,11 +41,16 @@ from aftc_jsb.plant.coords import (
 from aftc_jsb.plant.envelope import Envelope
 from aftc_jsb.plant.trim import TrimPoint, restore
 from aftc_jsb.progress import progress
-from aftc_jsb.validate import matrix
+from aftc_jsb.validate import matrix, positive
 
 STREAMS_FILE = "streams.parquet"
 JSBSIM_INPUT_DELAY_FRAMES = 1  # a position computed in run() k is integrated in run() k+1
 SIDECAR_FILE = "streams.json"
+PARQUET_RECORD = "parquet"  # sidecar key: {"sha256", "size"} of streams.parquet
+# longest log collect() flies: 3600 s at 120 Hz (about 150 MB of columns)
+MAX_DURATION_S = 3600.0
+MAX_FRAMES = 432_000
+SIDECAR_KEYS = ("aircraft", "trim_point", "dt", "state_names", "input_names", "units")
 EXTRA_RAW = ("position/h-agl-ft", "propulsion/engine[0]/n2", "propulsion/engine[0]/thrust-lbs")
 
 
@@ -59,6 +65,42 @@ class Streams:
     def termination(self) -> str:
         """Why collection ended ('completed' or the envelope reason)."""
         return str(self.metadata.get("termination", "completed"))
+
+    @property
+    def planned_frames(self) -> int:
+        """Frames the collection was asked for (the excitation's length)."""
+        meta = self.metadata
+        if "planned_frames" in meta:
+            return int(meta["planned_frames"])
+        exc = meta.get("excitation") or {}
+        if "duration_s" in exc and meta.get("dt"):
+            return int(round(float(exc["duration_s"]) / float(meta["dt"])))
+        return len(self.frame)
+
+    def partial(self) -> dict[str, Any] | None:
+        """None for a completed collection; else why and how much of it was logged."""
+        if self.termination == "completed":
+            return None
+        dt = float(self.metadata.get("dt", 0.0))
+        return {
+            "termination": self.termination,
+            "frames": len(self.frame),
+            "planned_frames": self.planned_frames,
+            "duration_s": len(self.frame) * dt,
+            "planned_s": self.planned_frames * dt,
+        }
+
+    def check_complete(self, allow_partial: bool = False) -> dict[str, Any] | None:
+        """Refuse streams that stopped early unless ``allow_partial``; return :meth:`partial`."""
+        info = self.partial()
+        if info is not None and not allow_partial:
+            raise AftcError(
+                f"streams stopped early: {info['termination']} ({info['frames']} of "
+                f"{info['planned_frames']} frames, {info['duration_s']:.4g} s of "
+                f"{info['planned_s']:.4g} s); pass --allow-partial (allow_partial=True) "
+                "to use them anyway"
+            )
+        return info
 
     @property
     def has_reference(self) -> bool:
@@ -76,6 +118,8 @@ class Streams:
         at the start, 0 deviation). Minus the unexcited twin when logged and ``referenced``.
         """
         names = self.metadata["input_names"]
+        if len(self.frame) == 0:
+            raise AftcError("streams hold no frames")
         t = self.frame["t"].to_numpy(dtype=float)
         X = self.frame[[f"x_{s}" for s in STATE_NAMES]].to_numpy(dtype=float)
         U = self.frame[[f"u_{s}" for s in names]].to_numpy(dtype=float)
@@ -99,6 +143,7 @@ def collect(
 
     With ``reference`` an unexcited twin flight is logged too (``xref_*``, ``uref_*``).
     """
+    check_length(len(excitation) * point.dt, point.dt)
     streams = _fly(point, excitation, behaviour_gain, envelope, description, "excited flight")
     if not reference:
         return streams
@@ -163,6 +208,7 @@ def _fly(
     bar.close()
     frame = log.frame()
     meta = _metadata(point, coords, sim.dt, termination, len(frame), K_b, description)
+    meta["planned_frames"] = n_frames
     return Streams(frame=frame, metadata=meta)
 
 
@@ -276,26 +322,111 @@ def _metadata(
     }
 
 
+def check_length(duration_s: float, dt: float) -> int:
+    """Frames of a log of ``duration_s`` at ``dt``; refused past MAX_DURATION_S or MAX_FRAMES."""
+    duration_s, dt = positive("duration", duration_s), positive("dt", dt)
+    frames = duration_s / dt
+    if duration_s > MAX_DURATION_S or frames > MAX_FRAMES:
+        raise AftcError(
+            f"a log of {duration_s:g} s at dt = {dt:g} s ({frames:.4g} frames) is too long: "
+            f"the limit is {MAX_DURATION_S:g} s and {MAX_FRAMES} frames"
+        )
+    return int(round(frames))
+
+
 def save(streams: Streams, directory: str | Path) -> Path:
-    """Write ``streams.parquet`` and ``streams.json`` into ``directory`` atomically."""
+    """Write ``streams.parquet`` and ``streams.json`` (with the Parquet's SHA-256) atomically."""
     out = Path(directory)
-    write_atomic(out / STREAMS_FILE, lambda tmp: streams.frame.to_parquet(tmp, index=False))
-    write_json_atomic(out / SIDECAR_FILE, streams.metadata)
+    record: dict[str, Any] = {}
+
+    def write(tmp: Path) -> None:
+        streams.frame.to_parquet(tmp, index=False)
+        record.update(file_record(tmp))
+
+    write_atomic(out / STREAMS_FILE, write)
+    write_json_atomic(out / SIDECAR_FILE, {**streams.metadata, PARQUET_RECORD: record})
     return out
 
 
+def record_parquet_hash(directory: str | Path) -> dict[str, Any]:
+    """Add the SHA-256 of ``streams.parquet`` to a sidecar that lacks it (older streams).
+
+    A sidecar that already records one is verified instead, never overwritten.
+    """
+    folder = Path(directory)
+    parquet, sidecar = folder / STREAMS_FILE, folder / SIDECAR_FILE
+    meta = _read_sidecar(sidecar)
+    if PARQUET_RECORD in meta:
+        verify_file(parquet, meta[PARQUET_RECORD], str(sidecar))
+        return meta[PARQUET_RECORD]
+    record = file_record(parquet)
+    write_json_atomic(sidecar, {**meta, PARQUET_RECORD: record})
+    return record
+
+
 def load(directory: str | Path) -> Streams:
-    """Read streams written by :func:`save` (or a Parquet file with its sidecar beside it)."""
+    """Read streams written by :func:`save` (a folder, or its Parquet file), verified.
+
+    The Parquet file must match the SHA-256 its sidecar records; streams written before
+    checksums were recorded are refused with the command that records one.
+    """
     path = Path(directory)
+    if not path.exists():
+        raise AftcError(f"streams folder {path} not found")
     folder = path if path.is_dir() else path.parent
-    parquet = path if path.suffix == ".parquet" else folder / STREAMS_FILE
+    parquet = folder / STREAMS_FILE if path.is_dir() or path.suffix != ".parquet" else path
     sidecar = folder / SIDECAR_FILE
     for f in (parquet, sidecar):
         if not f.is_file():
             raise AftcError(f"streams file {f} not found")
+    meta = _read_sidecar(sidecar)
+    if PARQUET_RECORD not in meta:
+        raise AftcError(
+            f"{sidecar} records no SHA-256 of {parquet.name} (written before checksums): "
+            f"check the data, then run 'python -m aftc_jsb.learning.manifest {folder}'"
+        )
+    verify_file(parquet, meta[PARQUET_RECORD], str(sidecar))
     try:
         frame = pd.read_parquet(parquet)
-        meta = json.loads(sidecar.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
-        raise AftcError(f"cannot read streams in {folder}: {exc}") from None
+        raise AftcError(f"cannot read {parquet}: {exc}") from None
+    _check_frame(frame, meta, parquet)
     return Streams(frame=frame, metadata=meta)
+
+
+def _read_sidecar(sidecar: Path) -> dict[str, Any]:
+    """The sidecar as a dict with the keys readers need, else one AftcError."""
+    try:
+        meta = json.loads(sidecar.read_text(encoding="utf-8"))
+    except OSError as exc:
+        raise AftcError(f"cannot read {sidecar}: {exc.strerror}") from None
+    except ValueError as exc:
+        raise AftcError(f"{sidecar} is not JSON: {exc}") from None
+    if not isinstance(meta, dict):
+        raise AftcError(f"{sidecar} must hold a JSON object, got {type(meta).__name__}")
+    missing = [k for k in SIDECAR_KEYS if k not in meta]
+    if missing:
+        raise AftcError(f"{sidecar} lacks key(s) {', '.join(missing)}")
+    for key in ("state_names", "input_names"):
+        names = meta[key]
+        if not (isinstance(names, list) and names and all(isinstance(n, str) for n in names)):
+            raise AftcError(f"{sidecar}: {key} must be a non-empty list of names, got {names!r}")
+    return meta
+
+
+def _check_frame(frame: pd.DataFrame, meta: dict[str, Any], parquet: Path) -> None:
+    """Refuse empty streams and missing columns, naming them."""
+    if len(frame) == 0:
+        raise AftcError(f"streams {parquet} hold no frames")
+    want = ["t"] + [f"x_{s}" for s in meta["state_names"]]
+    want += [f"u_{s}" for s in meta["input_names"]]
+    if any(c.startswith("xref_") for c in frame.columns):
+        want += [f"xref_{s}" for s in meta["state_names"]]
+        want += [f"uref_{s}" for s in meta["input_names"]]
+    missing = [c for c in want if c not in frame.columns]
+    if missing:
+        raise AftcError(f"streams {parquet} lack column(s) {', '.join(missing)}")
+    if "n_frames" in meta and meta["n_frames"] != len(frame):
+        raise AftcError(
+            f"streams {parquet} hold {len(frame)} frames, the sidecar says {meta['n_frames']}"
+        )

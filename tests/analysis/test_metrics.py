@@ -37,3 +37,16 @@ def test_summary_figures() -> None:
     assert de["saturated_fraction"] == pytest.approx(0.25)
     assert de["total_variation_per_s"] == pytest.approx(2.0 * 1199 / 10.0, rel=1e-9)
     assert s["k5_hat"]["max"] == pytest.approx(3.0)
+
+
+def test_a_run_that_hit_nan_is_never_converged() -> None:
+    """Settled, then NaN (the plant stopped on a non-finite value): not converged."""
+    log = _log(n=2400)
+    ok = plant_summary(log, "p", ("de",), onset=5.0, termination="completed", dt=1 / 120)
+    assert ok["converged"] is True
+    log.loc[2000:, "p.x_dq"] = np.nan
+    bad = plant_summary(log, "p", ("de",), onset=5.0, termination="non-finite", dt=1 / 120)
+    assert bad["converged"] is False
+    log = _log(n=2400)
+    log.loc[1500, "p.ucmd_de"] = np.inf
+    assert plant_summary(log, "p", ("de",), 5.0, "completed", 1 / 120)["converged"] is False

@@ -20,6 +20,7 @@ def test_streams_round_trip_exactly(cvf_trim: TrimPoint, tmp_path) -> None:
     assert streams.termination == "completed"
     save(streams, tmp_path)
     again = load(tmp_path)
+    assert again.metadata["parquet"]["size"] == (tmp_path / "streams.parquet").stat().st_size
     assert again.frame.equals(streams.frame)
     for a, b in zip(again.arrays(), streams.arrays(), strict=True):
         assert np.array_equal(a, b)
@@ -39,6 +40,10 @@ def test_leaving_the_envelope_stops_with_the_reason_and_keeps_the_log(cvf_trim) 
     streams = collect(cvf_trim, _sines(1200, 3, amp=1.0), envelope=Envelope(max_abs_dalpha_deg=0.1))
     assert "dalpha" in streams.termination
     assert 0 < len(streams.frame) < 1200
+    info = streams.partial()
+    assert info["planned_frames"] == 1200 and info["frames"] == len(streams.frame)
+    with pytest.raises(AftcError, match=r"stopped early: .*dalpha.* of 1200 frames"):
+        streams.check_complete()
 
 
 def test_wrong_excitation_shape_is_refused(cvf_trim: TrimPoint) -> None:
