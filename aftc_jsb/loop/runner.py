@@ -27,7 +27,7 @@ from aftc_jsb.loop.continuous import METHOD as CONTINUOUS_METHOD
 from aftc_jsb.loop.law import AdaptiveLaw, ControlLaw, LqrLaw, NoControl
 from aftc_jsb.loop.layout import PLANT_LINEAR
 from aftc_jsb.loop.outputs import PLANTS, RUN_FILES, RunLog, RunResult, fault_onset, save_run
-from aftc_jsb.loop.rungs import CONTINUOUS, SAMPLED, check_rate
+from aftc_jsb.loop.rungs import CONTINUOUS, SAMPLED, check_rate, same_rate
 from aftc_jsb.loop.schedule import Schedule
 from aftc_jsb.loop.tables import jsbsim_fault_overrides, law_tables
 from aftc_jsb.plant.coords import N_STATES, paper_coordinates
@@ -137,7 +137,8 @@ def prepare_loop(
     external = (lambda: {p: law(scenario, gains, m) for p in plants}) if law else None
     loop = ClosedLoop(
         scenario, bundle.trim_point, model, schedule, plants, envelope or Envelope(), external,
-        rate_hz=rate_hz if rate_hz is not None else scenario_rate(scenario), linear_rung=rung,
+        rate_hz=rate_hz if rate_hz is not None else scenario_rate(scenario, bundle),
+        linear_rung=rung,
     )  # fmt: skip
     loop.info = {
         "bundle": str(bundle.directory),
@@ -177,9 +178,19 @@ def _resolved_inputs(
     return bundle, model, gains
 
 
-def scenario_rate(scenario: Scenario) -> float | None:
-    """The scenario's frame rate (``rate_hz``), or None for the bundle's."""
-    return scenario.rate_hz
+def scenario_rate(scenario: Scenario, bundle: ModelBundle | None = None) -> float | None:
+    """The scenario's frame rate (``rate_hz``), or None for the bundle's. A scenario rate that
+    disagrees with the bundle's is refused (its trim point and streams were made at the
+    bundle's rate); to fly another rate on purpose, pass ``rate_hz`` to :func:`run`
+    (``--rate-hz``, the ladder's ``--rates``), which re-trims the 6-DOF at that rate."""
+    rate = scenario.rate_hz
+    if rate is not None and bundle is not None and not same_rate(bundle.trim_point.dt, rate):
+        raise AftcError(
+            f"scenario {scenario.name} and bundle {bundle.directory} disagree: rate_hz = "
+            f"{rate:g} vs the bundle's {1.0 / bundle.trim_point.dt:g} Hz (make the bundle at "
+            "that rate, or pass the rate to the run explicitly: --rate-hz)"
+        )
+    return rate
 
 
 CONDITION_TOLERANCE = 1e-6  # relative: a scenario's trim condition and its bundle's must agree
@@ -247,7 +258,7 @@ def run_continuous(
     """The ``continuous`` rung: the linear model as an ODE, logged at the frame times."""
     bundle, model, gains = _resolved_inputs(scenario, bundle, linear_model)
     point = bundle.trim_point
-    rate = rate_hz if rate_hz is not None else scenario_rate(scenario)
+    rate = rate_hz if rate_hz is not None else scenario_rate(scenario, bundle)
     dt = point.dt if rate is None else 1.0 / check_rate(rate)
     frames = int(round(scenario.duration_s / dt))
     log = RunLog(frames, len(scenario.input_names), scenario.input_names, dt)

@@ -119,9 +119,15 @@ def test_the_scenario_rate_key_sets_the_frame_rate(bundle: ModelBundle) -> None:
     from aftc_jsb.scenario.parse import parse_scenario, scenarios_dir
 
     raw = tomllib.loads((scenarios_dir() / "nominal.toml").read_text())
-    raw["rate_hz"], raw["duration_s"] = 240.0, 2.0
+    raw["rate_hz"], raw["duration_s"] = 120.0, 2.0
     res = run(parse_scenario(raw), plant="linear", bundle=bundle)
-    assert res.info["rate_hz"] == 240.0 and len(res.log) == 480
+    assert res.info["rate_hz"] == 120.0 and len(res.log) == 240
+    raw["rate_hz"] = 240.0  # the bundle was made at 120 Hz: refused unless asked explicitly
+    for plant in ("linear", "continuous"):
+        with pytest.raises(AftcError, match="rate_hz = 240 vs the bundle's 120 Hz"):
+            run(parse_scenario(raw), plant=plant, bundle=bundle)
+    res = run(parse_scenario(raw), plant="linear", bundle=bundle, rate_hz=240.0)
+    assert len(res.log) == 480
     raw["rate_hz"] = 12.0
     with pytest.raises(AftcError, match="rate_hz"):
         parse_scenario(raw)
