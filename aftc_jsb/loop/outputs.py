@@ -11,7 +11,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from aftc_jsb.analysis.figures import figure_estimates, figure_inputs, figure_states
+from aftc_jsb.analysis.figures import (
+    figure_estimates,
+    figure_inputs,
+    figure_states,
+    scenario_events,
+)
 from aftc_jsb.analysis.metrics import run_summary
 from aftc_jsb.atomic import replace_as_set, write_atomic, write_json_atomic
 from aftc_jsb.loop.layout import (
@@ -158,14 +163,17 @@ def _write_run_files(result: RunResult, out: Path) -> dict[str, Path]:
         )
     }
     paths["summary"] = write_json_atomic(out / "summary.json", run_summary_dict(result))
-    events = sorted({*sc.faults.onsets(), *(t for t, _ in sc.law.R_switches)})
+    events = scenario_events(sc)  # (t, label): fault onsets and ends, R switches
     units = dict(zip(sc.input_names, _input_units(sc), strict=True))
-    log, plants, title = result.log, result.plants, sc.name
-    paths["fig1"] = figure_estimates(log, plants, events, title, out / "fig1_estimates.png")
-    paths["fig2"] = figure_states(log, plants, events, title, out / "fig2_states.png")
-    paths["fig3"] = figure_inputs(
-        log, plants, sc.input_names, units, events, title, out / "fig3_inputs.png"
+    log, plants, title, stops = result.log, result.plants, sc.name, result.terminations
+    paths["fig1"] = figure_estimates(
+        log, plants, events, title, out / "fig1_estimates.png", stops=stops
     )
+    paths["fig2"] = figure_states(log, plants, events, title, out / "fig2_states.png", stops=stops)
+    paths["fig3"] = figure_inputs(
+        log, plants, sc.input_names, units, events, title, out / "fig3_inputs.png",
+        stops=stops, limits=result.info.get("input_limits"),
+    )  # fmt: skip
     return paths
 
 

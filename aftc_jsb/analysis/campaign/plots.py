@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import json
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -13,6 +14,7 @@ import numpy as np
 import pandas as pd
 
 from aftc_jsb.atomic import write_atomic
+from aftc_jsb.plant.coords import STATE_NAMES, STATE_UNITS
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -40,11 +42,74 @@ def default_metric(spec: CampaignSpec) -> str:
     return f"{spec.plants[0]}.final_norm"
 
 
+_STATE_UNITS = dict(zip(STATE_NAMES, STATE_UNITS, strict=True))
+_SUFFIX_UNITS = {"_s": "s", "_kt": "kt", "_ft": "ft", "_deg": "deg", "_m": "m", "_hz": "Hz"}
+_NAMED_UNITS = {"rho": "-", "turbulence_severity": "level", "seed": "-"}
+_STATE_METRIC_UNITS = {"settling_time_after_fault_s": "s"}
+_INPUT_METRIC_UNITS = {
+    "effort_integral_u2": "{u}^2 s",
+    "saturated_fraction": "fraction of frames",
+    "total_variation_per_s": "{u}/s",
+}
+
+
+def _input_units(spec: CampaignSpec) -> dict[str, str]:
+    from aftc_jsb.errors import AftcError
+    from aftc_jsb.plant.sim import load_profile
+
+    ac = spec.base_raw.get("aircraft", {})
+    name = ac.get("name", "cvf") if isinstance(ac, dict) else "cvf"
+    try:
+        return {ch.name: ch.unit for ch in load_profile(str(name)).inputs}
+    except AftcError:
+        return {}
+
+
+def key_unit(key: str, spec: CampaignSpec) -> str | None:
+    """The unit of a metric column or a parameter key path, None if it has none we know."""
+    parts = key.split(".")
+    if len(parts) >= 2 and parts[0] in ("6dof", "linear"):
+        what, last = parts[1], parts[-1]
+        if what in ("t_end_s",):
+            return "s"
+        if what == "final_norm":
+            return "norm of x in paper units"
+        if what in ("k4_hat", "k5_hat"):
+            return "-"
+        if what in _STATE_UNITS:
+            return _STATE_METRIC_UNITS.get(last, _STATE_UNITS[what])
+        units = _input_units(spec)
+        if what in units:
+            return _INPUT_METRIC_UNITS.get(last, "{u}").format(u=units[what])
+        return None
+    leaf = parts[-1]
+    index = re.fullmatch(r"x0\[(\d)\]", leaf)
+    if index and int(index[1]) < len(STATE_UNITS):
+        return STATE_UNITS[int(index[1])]
+    for name, unit in _NAMED_UNITS.items():
+        if leaf == name:
+            return unit
+    return next((u for suf, u in _SUFFIX_UNITS.items() if leaf.endswith(suf)), None)
+
+
+def axis_label(key: str, spec: CampaignSpec) -> str:
+    """``key [unit]`` where the unit is known."""
+    unit = key_unit(key, spec)
+    return f"{key} [{unit}]" if unit else key
+
+
 def plot_campaign(df: pd.DataFrame, spec: CampaignSpec, path: str | Path) -> Path:
+    """:func:`draw_campaign` written as a PNG at ``path`` (atomically)."""
+    fig = draw_campaign(df, spec)
+    return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
+
+
+def draw_campaign(df: pd.DataFrame, spec: CampaignSpec) -> Figure:
     """A key metric over the campaign: heatmap (2-D grid), line (1-D grid), scatter (random).
 
     Failed runs are marked with a red x, runs whose plant stopped early (ground, envelope,
-    divergence) with open markers, or with a triangle if the metric has no value."""
+    divergence) with open markers, or with a triangle if the metric has no value (those
+    markers in their own rows below the data, side by side where they share a position)."""
     from matplotlib.figure import Figure
 
     metric = spec.plot.metric or default_metric(spec)
@@ -60,18 +125,19 @@ def plot_campaign(df: pd.DataFrame, spec: CampaignSpec, path: str | Path) -> Pat
     ok = (df["status"] == "ok").to_numpy()
     term = df.get(f"{metric.split('.')[0]}.termination")
     stopped = ok & (term != "completed").to_numpy() if term is not None else np.zeros_like(ok)
-    fig = Figure(figsize=(7.5, 5.0))
+    fig = Figure(figsize=(7.5, 5.0), layout="constrained")
     panel = _Panel(fig, fig.subplots(), df, spec, metric, v, ok, stopped)
     if x is not None and y is not None and x in spec.grid and y in spec.grid:
         _heatmap(panel, x, y)
     elif x is not None:
         _points(panel, x, y if y is not None and x not in spec.grid else None)
     panel.ax.set_title(
-        f"campaign {spec.name}: {metric}\n{len(df)} runs: {int((~ok).sum())} failed, "
-        f"{int(stopped.sum())} stopped early (base {Path(spec.base).stem})"
+        f"campaign {spec.name}: {axis_label(metric, spec)}\n{len(df)} runs: "
+        f"{int((~ok).sum())} failed, {int(stopped.sum())} stopped early "
+        f"(base {Path(spec.base).stem})",
+        fontsize=10,
     )
-    fig.tight_layout()
-    return write_atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
+    return fig
 
 
 def _numeric(values: Sequence[Any]) -> bool:
@@ -119,7 +185,8 @@ def _heatmap(p: _Panel, x: str, y: str) -> None:
     cells, notes = _cells(p, x, y)
     ax = p.ax
     image = ax.imshow(cells, origin="lower", aspect="auto", cmap="viridis")
-    p.fig.colorbar(image, ax=ax, label=p.metric + (" (mean)" if p.spec.random else ""))
+    label = axis_label(p.metric, p.spec) + (" (mean)" if p.spec.random else "")
+    p.fig.colorbar(image, ax=ax, label=label)
     finite = cells[np.isfinite(cells)]
     mid = (finite.min() + finite.max()) / 2 if finite.size else 0.0
     for j in range(len(ys)):
@@ -129,8 +196,8 @@ def _heatmap(p: _Panel, x: str, y: str) -> None:
             ax.text(i, j, notes[j][i], ha="center", va="center", fontsize=8, color=colour)
     ax.set_xticks(range(len(xs)), [str(a) for a in xs])
     ax.set_yticks(range(len(ys)), [str(a) for a in ys])
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(axis_label(x, p.spec))
+    ax.set_ylabel(axis_label(y, p.spec))
 
 
 def _runs(p: _Panel, pos: np.ndarray, colour: str | None) -> dict[str, Any]:
@@ -145,7 +212,7 @@ def _runs(p: _Panel, pos: np.ndarray, colour: str | None) -> dict[str, Any]:
         sc = ax.scatter(pos[done], v[done], c=c[done], label="completed", **ckw)
         if late.any():
             ax.scatter(pos[late], v[late], c=c[late], marker="D", label="stopped early", **ckw)
-        p.fig.colorbar(sc, ax=ax, label=colour)
+        p.fig.colorbar(sc, ax=ax, label=axis_label(colour, p.spec))
     else:
         ax.scatter(pos[done], v[done], color="C0", label="completed", **kw)
         if late.any():
@@ -153,6 +220,35 @@ def _runs(p: _Panel, pos: np.ndarray, colour: str | None) -> dict[str, Any]:
                 pos[late], v[late], facecolors="none", edgecolors="C1", label="stopped early", **kw
             )
     return kw
+
+
+def _spread(pos: np.ndarray, width: float) -> np.ndarray:
+    """Positions of markers that would coincide, spread side by side over ``width``."""
+    out = pos.astype(float).copy()
+    for q in np.unique(pos):
+        same = np.flatnonzero(pos == q)
+        if same.size > 1:
+            out[same] += (np.arange(same.size) - (same.size - 1) / 2) * width / same.size
+    return out
+
+
+def _no_value_rows(p: _Panel, pos: np.ndarray, kw: dict[str, Any]) -> None:
+    """Runs without a value (stopped before the metric exists; failed) as markers in their
+    own rows below the data, side by side where several share a position."""
+    v, ax, ok = p.values, p.ax, p.ok
+    finite = np.isfinite(v)
+    rows = [(ok & ~finite, "v", "C1", "stopped, no value"), (~ok, "x", "C3", "failed")]
+    rows = [r for r in rows if r[0].any()]
+    if not rows:
+        return
+    lo, hi = (float(v[finite].min()), float(v[finite].max())) if finite.any() else (0.0, 1.0)
+    span = hi - lo if hi > lo else max(abs(hi), 1.0)
+    levels = np.unique(pos)
+    width = 0.5 * float(np.min(np.diff(levels))) if levels.size > 1 else 0.5
+    for i, (mask, marker, colour, label) in enumerate(rows):
+        y = np.full(int(mask.sum()), lo - (0.12 + 0.1 * i) * span)
+        ax.scatter(_spread(pos[mask], width), y, marker=marker, color=colour, label=label, **kw)
+    ax.set_ylim(lo - (0.12 + 0.1 * len(rows)) * span, hi + 0.08 * span)
 
 
 def _points(p: _Panel, x: str, colour: str | None) -> None:
@@ -174,26 +270,12 @@ def _points(p: _Panel, x: str, colour: str | None) -> None:
     elif x in spec.grid:
         order = np.argsort(pos[done])
         ax.plot(pos[done][order], v[done][order], "-", color="C0", lw=1.2)
-    bottom = float(np.nanmin(v[finite])) if finite.any() else 0.0
-    no_value = ok & ~finite
-    if no_value.any():
-        ax.scatter(
-            pos[no_value],
-            np.full(no_value.sum(), bottom),
-            marker="v",
-            color="C1",
-            label="stopped, no value",
-            **kw,
-        )
-    if (~ok).any():
-        ax.scatter(
-            pos[~ok], np.full((~ok).sum(), bottom), marker="x", color="C3", label="failed", **kw
-        )
+    _no_value_rows(p, pos, kw)
     if labels is not None:
         ax.set_xticks(range(len(labels)), labels)
     elif all(float(q).is_integer() for q in pos):
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.set_xlabel(x)
-    ax.set_ylabel(p.metric)
+    ax.set_xlabel(axis_label(x, spec))
+    ax.set_ylabel(axis_label(p.metric, spec))
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
