@@ -58,16 +58,68 @@ def gain_bound(A: np.ndarray, B: np.ndarray, K: np.ndarray, R: np.ndarray, rho: 
     RK = R @ K
     rho = np.asarray(rho, dtype=float)
 
-    def stable(c: float) -> bool:
-        return spectral_radius(plant.Phi, plant.Gamma, rho, K, RK, eps, c) < 1.0
+    def radius(c: float) -> float:
+        return spectral_radius(plant.Phi, plant.Gamma, rho, K, RK, eps, c)
 
-    r0 = spectral_radius(plant.Phi, plant.Gamma, rho, K, RK, eps, 0.0)
+    return _scan(radius, segment, rho, rate_hz)
+
+
+def lagged_delayed_loop(A: np.ndarray, B: np.ndarray, lags: np.ndarray, rate_hz: float
+                        ) -> tuple[np.ndarray, np.ndarray, int]:  # fmt: skip
+    """(Phi, Gamma, n) of the model with first-order actuator lags (rad/s; inf: none) at the
+    frame rate; the loop closes through one frame of delay (:func:`delayed_radius`)."""
+    n, m = B.shape
+    lagged = [j for j in range(m) if math.isfinite(lags[j])]
+    Ac = np.zeros((n + len(lagged), n + len(lagged)))
+    Bc = np.zeros((n + len(lagged), m))
+    Ac[:n, :n] = A
+    for i, j in enumerate(lagged):
+        Ac[:n, n + i] = B[:, j]
+        Ac[n + i, n + i] = -lags[j]
+        Bc[n + i, j] = lags[j]
+    for j in set(range(m)) - set(lagged):
+        Bc[:n, j] = B[:, j]
+    plant = discretize(Ac, Bc, 1.0 / rate_hz)
+    return plant.Phi, plant.Gamma, n
+
+
+def delayed_radius(Phi: np.ndarray, Gamma: np.ndarray, n: int, rho: np.ndarray,
+                   gain: np.ndarray) -> float:  # fmt: skip
+    """Spectral radius of z_{k+1} = Phi z_k + Gamma rho u_{k-1}, u_k = -gain x_k."""
+    nz, m = Gamma.shape
+    M = np.zeros((nz + m, nz + m))
+    M[:nz, :nz] = Phi
+    M[:nz, nz:] = Gamma @ np.diag(rho)
+    M[nz:, :n] = -gain
+    return float(np.max(np.abs(np.linalg.eigvals(M))))
+
+
+def gain_bound_actuators(A: np.ndarray, B: np.ndarray, K: np.ndarray, R: np.ndarray,
+                         rho: np.ndarray, eps: float, rate_hz: float, lags: np.ndarray,
+                         segment: str = "") -> GainBound:  # fmt: skip
+    """:func:`gain_bound` for the loop the 6-DOF closes: the actuator lags and JSBSim's
+    one-frame delay included (rate and position limits are not: they are not linear)."""
+    Phi, Gamma, n = lagged_delayed_loop(A, B, np.asarray(lags, float), rate_hz)
+    RK, rho = R @ K, np.asarray(rho, dtype=float)
+
+    def radius(c: float) -> float:
+        return delayed_radius(Phi, Gamma, n, rho, eps * K + c * RK)
+
+    return _scan(radius, segment, rho, rate_hz)
+
+
+def _scan(radius: Callable[[float], float], segment: str, rho: np.ndarray,
+          rate_hz: float) -> GainBound:  # fmt: skip
+    """The largest c with radius(c') < 1 on [0, c]: a log scan, then bisection."""
+    r0 = radius(0.0)
     if r0 >= 1.0:
         return GainBound(segment, tuple(rho), rate_hz, 0.0, r0)
     lo = 0.0
     for c in np.geomspace(C_MIN, C_MAX, SCAN_POINTS):
-        if not stable(float(c)):
-            return GainBound(segment, tuple(rho), rate_hz, _bisect(stable, lo, float(c)), r0)
+        if radius(float(c)) >= 1.0:
+            return GainBound(
+                segment, tuple(rho), rate_hz, _bisect(lambda v: radius(v) < 1.0, lo, float(c)), r0
+            )
         lo = float(c)
     return GainBound(segment, tuple(rho), rate_hz, math.inf, r0)
 

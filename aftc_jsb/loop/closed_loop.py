@@ -11,7 +11,13 @@ from collections.abc import Callable
 import numpy as np
 
 from aftc_jsb.loop import kernel
-from aftc_jsb.loop.equations import LAW_ADAPTIVE, LAW_EXTERNAL, divergence_message
+from aftc_jsb.loop.equations import (
+    LAW_ADAPTIVE,
+    LAW_EXTERNAL,
+    divergence_message,
+    guard_bits,
+    project_estimates,
+)
 from aftc_jsb.loop.law import ControlLaw
 from aftc_jsb.loop.layout import (
     CI_LAG,
@@ -43,6 +49,7 @@ from aftc_jsb.loop.layout import (
     P_DS,
     P_DT,
     P_EPS,
+    P_GUARDS,
     P_LIMITS,
     P_OFFSETS,
     P_R4,
@@ -51,6 +58,8 @@ from aftc_jsb.loop.layout import (
     P_TERRAIN_FT,
     PLANT_LINEAR,
     PLANT_SIX,
+    TAB_CBAR,
+    TAB_GAMMA,
     W_EST,
     W_ROWS,
     W_U,
@@ -58,7 +67,13 @@ from aftc_jsb.loop.layout import (
     check_inputs,
 )
 from aftc_jsb.loop.outputs import RunLog
-from aftc_jsb.loop.rungs import SAMPLED, check_rate, linear_rung_flags, trim_at_rate
+from aftc_jsb.loop.rungs import (
+    SAMPLED,
+    check_rate,
+    linear_rung_flags,
+    same_rate,
+    trim_at_rate,
+)
 from aftc_jsb.loop.schedule import Schedule
 from aftc_jsb.loop.sixdof import SixDofPlant, deviation_limits, input_constants
 from aftc_jsb.loop.tables import (
@@ -111,6 +126,7 @@ class ClosedLoop:
         external: Callable[[], ExternalLaws] | None = None,
         rate_hz: float | None = None,
         linear_rung: str = SAMPLED,
+        c_bar: tuple[float, ...] | None = None,
     ) -> None:
         self.scenario, self.plants, self.envelope = scenario, plants, envelope
         self.linear_rung = linear_rung
@@ -119,14 +135,15 @@ class ClosedLoop:
         self.m = m = len(scenario.input_names)
         check_inputs(m)
         self.rate_hz = check_rate(rate_hz) if rate_hz is not None else 1.0 / point.dt
-        self.dt = point.dt if rate_hz is None else 1.0 / self.rate_hz
+        same = rate_hz is None or same_rate(point.dt, self.rate_hz)
+        self.dt = point.dt if same else 1.0 / self.rate_hz
         self.frames = int(round(scenario.duration_s / self.dt))
         self.log = RunLog(self.frames, m, scenario.input_names, self.dt)
         self.terminations = {p: "completed" for p in plants}
         self.alive = {p: True for p in plants}
         self.faults = fault_tables(scenario, self.log.t, self.dt)
         self.log.fault_table[:] = self.faults.FT[FT_RHO : FT_UD + 1]
-        self.law = law_tables(scenario, schedule, self.log.t, m)
+        self.law = law_tables(scenario, schedule, self.log.t, m, c_bar)
         self.external = external() if external else None
         self.kind = LAW_EXTERNAL if self.external else self.law.kind
         kernel.warm_up(m)
@@ -169,10 +186,15 @@ class ClosedLoop:
         self.W = np.zeros((2, W_ROWS, N_STATES))
         self.lin_est = self.W[PLANT_LINEAR, W_EST]
         adaptive = self.law.kind == LAW_ADAPTIVE  # other laws have no estimates to log
+        k4, k5 = (scenario.law.k4_hat0, scenario.law.k5_hat0) if adaptive else (math.nan,) * 2
+        if adaptive and "projection" in scenario.law.guards:  # the guard starts inside its set
+            gam = self.law.gam
+            k4, k5 = project_estimates(
+                k4, k5, gam[TAB_GAMMA, 0], gam[TAB_CBAR, 0], scenario.law.r4, scenario.law.r5
+            )
         for p in (PLANT_SIX, PLANT_LINEAR):
             self.W[p, W_X] = scenario.x0
-            self.W[p, W_EST, EST_K4] = scenario.law.k4_hat0 if adaptive else math.nan
-            self.W[p, W_EST, EST_K5] = scenario.law.k5_hat0 if adaptive else math.nan
+            self.W[p, W_EST, EST_K4], self.W[p, W_EST, EST_K5] = k4, k5
         disc = discretize(model.a, model.b, self.dt)
         self.PG = np.ascontiguousarray(np.hstack([disc.Phi, disc.Gamma]))
         self.G = pack_program(tuple(g.source for g in scenario.disturbance.G))
@@ -196,6 +218,7 @@ class ClosedLoop:
         P[P_TERRAIN_FT] = self.six.terrain_ft if self.six else 0.0
         P[P_ACTUATORS] = 1.0 if self.actuators_on else 0.0
         P[P_DELAY] = 1.0 if self.delay_on else 0.0
+        P[P_GUARDS] = guard_bits(law.guards)
         return P
 
     def injection_note(self) -> str:
@@ -242,7 +265,8 @@ class ClosedLoop:
     def _six_after(self, k: int) -> None:
         """Log frame k of the 6-DOF and advance its estimates (its step has run)."""
         kernel.six_after(
-            k, self.kind, self.law.gam[k], self.P, self.CI, self.FT[PLANT_SIX], self.pos,
+            k, self.kind, self.law.gam[TAB_GAMMA, k], self.law.gam[TAB_CBAR, k], self.P,
+            self.CI, self.FT[PLANT_SIX], self.pos,
             self.W[PLANT_SIX], self.log.LL[PLANT_SIX],
         )  # fmt: skip
 

@@ -29,6 +29,7 @@ from aftc_jsb.loop.layout import (
     LOG_UCMD,
     LOG_X,
     PLANT_LINEAR,
+    TAB_CBAR,
 )
 from aftc_jsb.loop.outputs import RunLog
 from aftc_jsb.loop.tables import FaultOverride, LawTables
@@ -57,6 +58,7 @@ class ContinuousSettings:
     bound: float
     ref: np.ndarray
     overrides: list[FaultOverride]
+    c_bar: np.ndarray  # per segment: the boundary-layer guard's bound (inf: the paper's K2)
 
 
 class ContinuousPlant:
@@ -68,9 +70,13 @@ class ContinuousPlant:
     ) -> None:  # fmt: skip
         sl = scenario.law
         self.scenario, self.log, self.m = scenario, log, len(scenario.input_names)
+        c_bar = np.full(len(law.M_tab), np.inf)
+        if "boundary_layer" in sl.guards and len(law.seg):
+            c_bar[law.seg] = law.gam[TAB_CBAR]
         self.cfg = ContinuousSettings(
             np.asarray(model.a, float), np.asarray(model.b, float), law.kind, law.M_tab,
             np.asarray(switch_times, float), sl.eps, sl.r4, sl.r5, sl.bound, ref, overrides,
+            c_bar,
         )  # fmt: skip
         self.gamma = sl.gamma_function() if law.kind == LAW_ADAPTIVE else None
         m = self.m
@@ -80,6 +86,11 @@ class ContinuousPlant:
         self.termination = "completed"
         if any(o.kind == "rate_limit" for o in overrides):
             self.termination = "not run: a rate-limit fault needs the actuator rungs"
+        sampled_guards = [g for g in sl.guards if g in ("projection", "anti_windup")]
+        if sampled_guards:
+            self.termination = (
+                f"not run: the {', '.join(sampled_guards)} guard acts on the sampled rungs only"
+            )
 
     # ------------------------------------------------------------------ the ODE
 
@@ -88,7 +99,9 @@ class ContinuousPlant:
         c = self.cfg
         seg = int(np.searchsorted(c.switch_times, t, side="right"))
         g = float(self.gamma(t)) if self.gamma is not None else 1.0
-        s, _ = _control_terms(c.kind, c.M_tab[seg], x, c.eps, k4, k5, g, self._terms, self._u)
+        s, _ = _control_terms(
+            c.kind, c.M_tab[seg], x, c.eps, k4, k5, g, self._terms, self._u, c.c_bar[seg]
+        )
         self.scenario.faults.evaluate(t, self._rho, self._sigma, self._ud)
         lo, hi = np.full(self.m, -np.inf), np.full(self.m, np.inf)
         for o in c.overrides:

@@ -24,6 +24,24 @@ SERIES_BELOW = 1e-6
 """Below this r gamma dt, (1 - e^-a)/a uses its series (no division blow-up)."""
 DEFAULT_BOUND = 1e9
 """Default overflow bound on k4_hat and k5_hat."""
+# Guards: named variants of the law (none of them is the paper's; each is a scenario setting).
+GUARD_PROJECTION = 1  # project (k4_hat, k5_hat) so that c stays below c_bar
+GUARD_BOUNDARY_LAYER = 2  # K2's gain capped inside a boundary layer ||R K_t x|| < delta
+GUARD_ANTI_WINDUP = 4  # estimates frozen while an actuator saturates or is rate-limited
+GUARDS = {
+    "projection": GUARD_PROJECTION,
+    "boundary_layer": GUARD_BOUNDARY_LAYER,
+    "anti_windup": GUARD_ANTI_WINDUP,
+}
+PROJECTION_ITERATIONS = 80
+
+
+def guard_bits(names: tuple[str, ...] | list[str]) -> int:
+    """The GUARD_* bits of guard names (unknown names are refused by the scenario parser)."""
+    bits = 0
+    for name in names:
+        bits |= GUARDS[name]
+    return bits
 
 
 @njit(cache=True)
@@ -57,12 +75,14 @@ def control_terms(
     gamma: float,
     terms: np.ndarray,
     u: np.ndarray,
+    c_bar: float = math.inf,
 ) -> tuple[float, bool]:
     """u = K1 + K2 + K3 (23) into ``u``, the terms into ``terms``; returns (||R K_t x||, finite).
 
     Adaptive: K1 = -eps K_t x (26), K2 = -(k4_hat**2 / (k4_hat s + gamma)) R K_t x (27,
     erratum 1), K3 = -(1/2) k5_hat R K_t x (28). LQR: K1 = -K_t x (20), K2 = K3 = 0.
     None: u = 0. A non-finite u is never returned: u = 0 and finite = False.
+    ``c_bar`` finite: the boundary-layer variant (:func:`boundary_layer`); inf: the paper's.
     """
     m = u.shape[0]
     for j in range(m):
@@ -72,7 +92,8 @@ def control_terms(
     adaptive = kind == LAW_ADAPTIVE
     s = norm_rkx(M, x) if adaptive else math.nan
     c1 = -eps if adaptive else -1.0
-    c2 = -(k4_hat * k4_hat) / (k4_hat * s + gamma) if adaptive else 0.0
+    delta = boundary_layer(k4_hat, k5_hat, gamma, c_bar) if adaptive else 0.0
+    c2 = -(k4_hat * k4_hat) / (k4_hat * max(s, delta) + gamma) if adaptive else 0.0
     c3 = -0.5 * k5_hat if adaptive else 0.0
     total = 0.0
     for j in range(m):
@@ -119,6 +140,55 @@ def advance_estimates(
 def estimate_ok(k_hat: float, bound: float) -> bool:
     """An estimate is usable: finite and not above ``bound``."""
     return math.isfinite(k_hat) and k_hat <= bound
+
+
+@njit(cache=True)
+def boundary_layer(k4_hat: float, k5_hat: float, gamma: float, c_bar: float) -> float:
+    """delta such that K2's gain k4_hat**2 / (k4_hat max(s, delta) + gamma) plus K3's
+    k5_hat / 2 stays below c_bar near the origin; K2 is the paper's (27) for s >= delta.
+
+    0 when c_bar is infinite (the paper's law); inf when K3 alone uses up c_bar (K2 = 0).
+    """
+    if not math.isfinite(c_bar) or k4_hat <= 0.0:
+        return 0.0
+    allowance = c_bar - 0.5 * k5_hat
+    if allowance <= 0.0:
+        return math.inf
+    return max(0.0, (k4_hat * k4_hat / allowance - gamma) / k4_hat)
+
+
+@njit(cache=True)
+def multiplier_at_origin(k4_hat: float, k5_hat: float, gamma: float) -> float:
+    """c at x = 0, its largest value: k4_hat**2 / gamma + k5_hat / 2 (from (27)-(28))."""
+    return k4_hat * k4_hat / gamma + 0.5 * k5_hat
+
+
+@njit(cache=True)
+def project_estimates(
+    k4_hat: float, k5_hat: float, gamma: float, c_bar: float, r4: float, r5: float
+) -> tuple[float, float]:
+    """The closest point, in V's metric (k4/r4, k5/r5 weights of (35)), of the convex set
+    {k4 >= 0, k5 >= 0, k4**2 / gamma + k5 / 2 <= c_bar} to (k4_hat, k5_hat).
+
+    Parameter projection onto a convex set that contains the true (k4, k5) does not increase
+    the estimation-error part of V (35), so the proof's inequality survives the guard.
+    """
+    k4, k5 = max(k4_hat, 0.0), max(k5_hat, 0.0)
+    if multiplier_at_origin(k4, k5, gamma) <= c_bar:
+        return k4, k5
+    a_max = math.sqrt(c_bar * gamma)
+    lo, hi = 0.0, min(k4, a_max)  # the closest boundary point has 0 <= a <= min(k4, a_max)
+    for _ in range(PROJECTION_ITERATIONS):  # golden-section on the boundary k5 = 2(c - a^2/g)
+        m1 = lo + 0.381966 * (hi - lo)
+        m2 = hi - 0.381966 * (hi - lo)
+        f1 = (m1 - k4) ** 2 / r4 + (2.0 * (c_bar - m1 * m1 / gamma) - k5) ** 2 / r5
+        f2 = (m2 - k4) ** 2 / r4 + (2.0 * (c_bar - m2 * m2 / gamma) - k5) ** 2 / r5
+        if f1 <= f2:
+            hi = m2
+        else:
+            lo = m1
+    a = 0.5 * (lo + hi)
+    return a, max(0.0, 2.0 * (c_bar - a * a / gamma))
 
 
 def divergence_message(k4_hat: float, k5_hat: float, bound: float) -> str:

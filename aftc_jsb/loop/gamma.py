@@ -16,6 +16,7 @@ GammaFn = Callable[[float], float]
 
 GammaSpec = float | int | Mapping[str, Any] | GammaFn
 
+
 class ConstantGamma:
     """gamma(t) = value (the paper's section-4 choice, 0.02)."""
 

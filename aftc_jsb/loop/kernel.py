@@ -17,11 +17,15 @@ import numpy as np
 from numba import njit
 
 from aftc_jsb.loop.equations import (
+    GUARD_ANTI_WINDUP,
+    GUARD_BOUNDARY_LAYER,
+    GUARD_PROJECTION,
     LAW_ADAPTIVE,
     LAW_EXTERNAL,
     advance_estimates,
     control_terms,
     estimate_ok,
+    project_estimates,
 )
 from aftc_jsb.loop.layout import (
     CI_CMD_SCALE,
@@ -37,6 +41,7 @@ from aftc_jsb.loop.layout import (
     EST_K4,
     EST_K5,
     EST_NORM,
+    EST_SATURATED,
     FLAG_LINEAR,
     FLAG_SIX,
     FT_FW,
@@ -60,6 +65,7 @@ from aftc_jsb.loop.layout import (
     LOG_NORM,
     LOG_POS,
     LOG_ROWS,
+    LOG_SATURATED,
     LOG_U,
     LOG_UCMD,
     LOG_X,
@@ -70,6 +76,7 @@ from aftc_jsb.loop.layout import (
     P_DS,
     P_DT,
     P_EPS,
+    P_GUARDS,
     P_LIMITS,
     P_OFFSETS,
     P_R4,
@@ -78,12 +85,16 @@ from aftc_jsb.loop.layout import (
     P_TERRAIN_FT,
     PLANT_LINEAR,
     PLANT_SIX,
+    TAB_CBAR,
+    TAB_GAMMA,
+    TAB_ROWS,
     W_ACT,
     W_D,
     W_DELAYED,
     W_EST,
     W_OU,
     W_OX,
+    W_PREV_POS,
     W_PREV_UC,
     W_ROWS,
     W_TERMS,
@@ -92,7 +103,7 @@ from aftc_jsb.loop.layout import (
     W_X,
     W_XN,
 )
-from aftc_jsb.plant.actuators import actuator_step
+from aftc_jsb.plant.actuators import ACT_RATE_OUT, actuator_step
 from aftc_jsb.plant.coords import (
     N_STATES,
     OFF_SIZE,
@@ -107,14 +118,18 @@ from aftc_jsb.plant.envelope import LIM_SIZE, STOP_DIVERGED, STOP_NONE, envelope
 from aftc_jsb.scenario.expression import eval_G_packed, pack_program
 from aftc_jsb.scenario.faults import faulted_input
 
+SATURATION_TOL = 1e-6  # an output this close to a limit, or a step this close to the rate
+
 
 @njit(cache=True)
-def law_step(kind, M, gamma, P, S) -> None:  # noqa: ANN001
-    """u (S[W_U]) from x (S[W_X]) by (23); a non-finite u flags the plant as diverged."""
+def law_step(kind, M, gamma, c_bar, P, S) -> None:  # noqa: ANN001
+    """u (S[W_U]) from x (S[W_X]) by (23); a non-finite u flags the plant as diverged.
+    With the boundary-layer guard K2's gain is capped by ``c_bar``."""
     if kind == LAW_EXTERNAL:  # a Python ControlLaw already wrote u and its estimates
         return
     m = M.shape[1]
     est = S[W_EST]
+    layer = c_bar if int(P[P_GUARDS]) & GUARD_BOUNDARY_LAYER else math.inf
     s, finite = control_terms(
         kind,
         M,
@@ -125,6 +140,7 @@ def law_step(kind, M, gamma, P, S) -> None:  # noqa: ANN001
         gamma,
         S[W_TERMS : W_TERMS + 3, :m],
         S[W_U, :m],
+        layer,
     )
     est[EST_NORM] = s
     if not finite:
@@ -132,14 +148,20 @@ def law_step(kind, M, gamma, P, S) -> None:  # noqa: ANN001
 
 
 @njit(cache=True)
-def estimates_step(kind, gamma, P, S) -> None:  # noqa: ANN001
-    """(30)-(31) over the frame; an estimate that overflows flags the plant and is not kept."""
+def estimates_step(kind, gamma, c_bar, P, S) -> None:  # noqa: ANN001
+    """(30)-(31) over the frame; an estimate that overflows flags the plant and is not kept.
+    Guards: frozen while saturated (anti-windup); projected below ``c_bar`` (projection)."""
     est = S[W_EST]
     if kind != LAW_ADAPTIVE or est[EST_DIVERGED] != 0.0:
+        return
+    guards = int(P[P_GUARDS])
+    if guards & GUARD_ANTI_WINDUP and est[EST_SATURATED] != 0.0:
         return
     k4, k5 = advance_estimates(
         est[EST_K4], est[EST_K5], est[EST_NORM], P[P_R4], P[P_R5], gamma, P[P_DT]
     )
+    if guards & GUARD_PROJECTION and math.isfinite(k4) and math.isfinite(k5):
+        k4, k5 = project_estimates(k4, k5, gamma, c_bar, P[P_R4], P[P_R5])
     bound = P[P_BOUND]
     if not (estimate_ok(k4, bound) and estimate_ok(k5, bound)):
         est[EST_DIVERGED] = 1.0
@@ -172,6 +194,7 @@ def log_common(k, FT, S, L) -> None:  # noqa: ANN001
     L[k, LOG_EST, LOG_K4] = S[W_EST, EST_K4]
     L[k, LOG_EST, LOG_K5] = S[W_EST, EST_K5]
     L[k, LOG_EST, LOG_NORM] = S[W_EST, EST_NORM]
+    L[k, LOG_EST, LOG_SATURATED] = S[W_EST, EST_SATURATED]
 
 
 @njit(cache=True)
@@ -182,20 +205,28 @@ def linear_actuators(k, P, CI, FT, S) -> None:  # noqa: ANN001
         rate = min(CI[CI_RATE, j], FT[FT_RATE, k, j])
         lo = max(CI[CI_MIN, j], FT[FT_LO, k, j])
         hi = min(CI[CI_MAX, j], FT[FT_HI, k, j])
-        S[W_UC, j] = actuator_step(
-            S[W_UC, j], CI[CI_LAG, j], rate, lo, hi, P[P_DT], S[W_ACT : W_ACT + 3, j], False
-        )
+        state = S[W_ACT : W_ACT + 3, j]
+        out = actuator_step(S[W_UC, j], CI[CI_LAG, j], rate, lo, hi, P[P_DT], state, False)
+        if out <= lo + SATURATION_TOL or out >= hi - SATURATION_TOL:
+            S[W_EST, EST_SATURATED] = 1.0
+        if math.isfinite(rate) and abs(state[ACT_RATE_OUT] - S[W_PREV_UC, j]) >= rate * P[P_DT] * (
+            1.0 - SATURATION_TOL
+        ):
+            S[W_EST, EST_SATURATED] = 1.0
+        S[W_PREV_UC, j] = state[ACT_RATE_OUT]
+        S[W_UC, j] = out
 
 
 @njit(cache=True)
-def linear_frame(k, kind, M, gamma, P, CI, Phi, Gamma, FT, S, L) -> float:  # noqa: ANN001
+def linear_frame(k, kind, M, gamma, c_bar, P, CI, Phi, Gamma, FT, S, L) -> float:  # noqa: ANN001
     """One frame of the linear reference: law, eq. 17, disturbance, emulated limits, exact
     ZOH step, log, estimates; on the actuator rungs the aircraft's actuators (and the
     one-frame delay) act on u_c. Returns max |x_{k+1}| (inf if non-finite)."""
     ref = CI[CI_REF]
     m = ref.shape[0]
-    law_step(kind, M, gamma, P, S)
+    law_step(kind, M, gamma, c_bar, P, S)
     apply_faults(k, FT, ref, S)
+    S[W_EST, EST_SATURATED] = 0.0
     if P[P_ACTUATORS] > 0.0:
         linear_actuators(k, P, CI, FT, S)
     else:
@@ -206,6 +237,8 @@ def linear_frame(k, kind, M, gamma, P, CI, Phi, Gamma, FT, S, L) -> float:  # no
                 uc = min(max(uc, S[W_PREV_UC, j] - step), S[W_PREV_UC, j] + step)
             S[W_UC, j] = min(max(uc, FT[FT_LO, k, j]), FT[FT_HI, k, j])
             S[W_PREV_UC, j] = S[W_UC, j]
+            if not CI[CI_MIN, j] <= S[W_UC, j] <= CI[CI_MAX, j] or S[W_UC, j] != uc:
+                S[W_EST, EST_SATURATED] = 1.0  # beyond the aircraft's limits, or emulated
     log_common(k, FT, S, L)
     for j in range(m):
         L[k, LOG_U, j] = S[W_UC, j]  # applied: u_c, or the actuator output
@@ -219,7 +252,7 @@ def linear_frame(k, kind, M, gamma, P, CI, Phi, Gamma, FT, S, L) -> float:  # no
         for j in range(m):
             acc += Gamma[i, j] * S[W_UC, j]
         S[W_XN, i] = acc
-    estimates_step(kind, gamma, P, S)
+    estimates_step(kind, gamma, c_bar, P, S)
     big = 0.0
     for i in range(N_STATES):
         v = S[W_XN, i]
@@ -245,7 +278,7 @@ def six_state(raw, P, TT, S) -> int:  # noqa: ANN001
 
 
 @njit(cache=True)
-def six_command(k, kind, M, gamma, P, CI, FT, S, IO) -> None:  # noqa: ANN001
+def six_command(k, kind, M, gamma, c_bar, P, CI, FT, S, IO) -> None:  # noqa: ANN001
     """The law on the 6-DOF; IO[IO_CMD] gets the command values' deviation part and
     IO[IO_DIST] the disturbance property values (property units).
 
@@ -253,7 +286,7 @@ def six_command(k, kind, M, gamma, P, CI, FT, S, IO) -> None:  # noqa: ANN001
     otherwise the FCS applies them and the command is the law's u.
     """
     m = CI.shape[1]
-    law_step(kind, M, gamma, P, S)
+    law_step(kind, M, gamma, c_bar, P, S)
     if P[P_CMD_PATH] > 0.0:
         apply_faults(k, FT, CI[CI_REF], S)
     else:
@@ -265,14 +298,24 @@ def six_command(k, kind, M, gamma, P, CI, FT, S, IO) -> None:  # noqa: ANN001
 
 
 @njit(cache=True)
-def six_after(k, kind, gamma, P, CI, FT, pos, S, L) -> None:  # noqa: ANN001
-    """After JSBSim's step: log frame k (applied u from the local trim) and advance."""
+def six_after(k, kind, gamma, c_bar, P, CI, FT, pos, S, L) -> None:  # noqa: ANN001
+    """After JSBSim's step: log frame k (applied u from the local trim), detect saturation
+    and rate limiting from the positions, and advance the estimates."""
+    S[W_EST, EST_SATURATED] = 0.0
+    for j in range(CI.shape[1]):
+        dev = pos[j] * CI[CI_POS_SCALE, j] - CI[CI_POS_TRIM, j]
+        if dev <= CI[CI_MIN, j] + SATURATION_TOL or dev >= CI[CI_MAX, j] - SATURATION_TOL:
+            S[W_EST, EST_SATURATED] = 1.0
+        step = abs(pos[j] - S[W_PREV_POS, j]) * CI[CI_POS_SCALE, j]
+        if k > 0 and step >= CI[CI_RATE, j] * P[P_DT] * (1.0 - SATURATION_TOL):
+            S[W_EST, EST_SATURATED] = 1.0
+        S[W_PREV_POS, j] = pos[j]
     log_common(k, FT, S, L)
     for j in range(CI.shape[1]):
         p = pos[j]
         L[k, LOG_U, j] = p * CI[CI_POS_SCALE, j] - CI[CI_POS_TRIM, j] - S[W_OU, j]
         L[k, LOG_POS, j] = p
-    estimates_step(kind, gamma, P, S)
+    estimates_step(kind, gamma, c_bar, P, S)
 
 
 @njit(cache=True)
@@ -282,22 +325,23 @@ def frame(k, flags, kind, M_tab, seg, gam, FT, P, CI, IO, TT, W, LL, PG, G):  # 
     reference's frame k with its own G(x). Returns (6-DOF stop code, max |x_lin| after)."""
     t = k * P[P_DT]
     IO[IO_RAW, RAW_AGL] = IO[IO_RAW, RAW_H] - P[P_TERRAIN_FT]
-    M, gamma = M_tab[seg[k]], gam[k]
+    M, gamma, c_bar = M_tab[seg[k]], gam[TAB_GAMMA, k], gam[TAB_CBAR, k]
     m = CI.shape[1]
     S6, Sl = W[PLANT_SIX], W[PLANT_LINEAR]
     code, big = STOP_NONE, 0.0
     if flags & FLAG_SIX:
         if k > 0:
-            six_after(k - 1, kind, gam[k - 1], P, CI, FT[PLANT_SIX], IO[IO_POS], S6, LL[PLANT_SIX])
+            g0, c0 = gam[TAB_GAMMA, k - 1], gam[TAB_CBAR, k - 1]
+            six_after(k - 1, kind, g0, c0, P, CI, FT[PLANT_SIX], IO[IO_POS], S6, LL[PLANT_SIX])
         code = six_state(IO[IO_RAW], P, TT, S6)
         if code == STOP_NONE:
             eval_G_packed(G, S6[W_X], t, S6[W_D, :m])
-            six_command(k, kind, M, gamma, P, CI, FT[PLANT_SIX], S6, IO)
+            six_command(k, kind, M, gamma, c_bar, P, CI, FT[PLANT_SIX], S6, IO)
     if flags & FLAG_LINEAR:
         eval_G_packed(G, Sl[W_X], t, Sl[W_D, :m])
         Phi, Gamma = PG[:, :N_STATES], PG[:, N_STATES:]
         big = linear_frame(
-            k, kind, M, gamma, P, CI, Phi, Gamma, FT[PLANT_LINEAR], Sl, LL[PLANT_LINEAR]
+            k, kind, M, gamma, c_bar, P, CI, Phi, Gamma, FT[PLANT_LINEAR], Sl, LL[PLANT_LINEAR]
         )
     return code, big
 
@@ -308,18 +352,29 @@ def frame_external(k, flags, M_tab, seg, gam, FT, P, CI, IO, TT, W, LL, PG, G): 
     (:func:`six_after`), set the 6-DOF state (:func:`six_state`) and written each plant's u
     and estimates into the work arrays; this applies G(x), eq. 17, the linear step, logs."""
     t = k * P[P_DT]
-    M, gamma = M_tab[seg[k]], gam[k]
+    M, gamma, c_bar = M_tab[seg[k]], gam[TAB_GAMMA, k], gam[TAB_CBAR, k]
     m = CI.shape[1]
     S6, Sl = W[PLANT_SIX], W[PLANT_LINEAR]
     big = 0.0
     if flags & FLAG_SIX:
         eval_G_packed(G, S6[W_X], t, S6[W_D, :m])
-        six_command(k, LAW_EXTERNAL, M, gamma, P, CI, FT[PLANT_SIX], S6, IO)
+        six_command(k, LAW_EXTERNAL, M, gamma, c_bar, P, CI, FT[PLANT_SIX], S6, IO)
     if flags & FLAG_LINEAR:
         eval_G_packed(G, Sl[W_X], t, Sl[W_D, :m])
         Phi, Gamma = PG[:, :N_STATES], PG[:, N_STATES:]
         big = linear_frame(
-            k, LAW_EXTERNAL, M, gamma, P, CI, Phi, Gamma, FT[PLANT_LINEAR], Sl, LL[PLANT_LINEAR]
+            k,
+            LAW_EXTERNAL,
+            M,
+            gamma,
+            c_bar,
+            P,
+            CI,
+            Phi,
+            Gamma,
+            FT[PLANT_LINEAR],
+            Sl,
+            LL[PLANT_LINEAR],
         )
     return big
 
@@ -333,7 +388,7 @@ def warm_up(m: int = 3) -> None:
     args = (
         np.zeros((1, 2, m, n)),
         np.zeros(2, dtype=np.int64),
-        np.full(2, 0.02),
+        np.full((TAB_ROWS, 2), 0.02),
         np.ones((2, FT_ROWS, 2, m)),
         P,
         CI,

@@ -30,6 +30,10 @@ import numpy as np
 from aftc_jsb.errors import AftcError
 from aftc_jsb.loop.equations import (
     DEFAULT_BOUND,
+    GUARD_ANTI_WINDUP,
+    GUARD_BOUNDARY_LAYER,
+    GUARD_PROJECTION,
+    GUARDS,
     LAW_ADAPTIVE,
     LAW_LQR,
     TERM_K1,
@@ -39,7 +43,9 @@ from aftc_jsb.loop.equations import (
     control_terms,
     divergence_message,
     estimate_ok,
+    guard_bits,
     norm_rkx,
+    project_estimates,
 )
 from aftc_jsb.loop.gamma import (
     ConstantGamma,
@@ -279,6 +285,8 @@ class AdaptiveLaw(_Flagged):
         r5: float,
         R_schedule: Sequence[ScheduleEntry] | None = None,
         bound: float = DEFAULT_BOUND,
+        guards: Sequence[str] = (),
+        c_bar: Sequence[float] | None = None,
     ) -> None:
         self.eps = positive("eps", eps)
         self.k4_hat0 = nonnegative("k4_hat0", k4_hat0)
@@ -290,6 +298,7 @@ class AdaptiveLaw(_Flagged):
         self._gamma_const = self.gamma.value if isinstance(self.gamma, ConstantGamma) else None
         self._schedule = Schedule(K_t, R, R_schedule, need_R=True)
         self.m, self.n = self._schedule.m, self._schedule.n
+        self.guards, self._guard_bits, self.c_bar = _guards(guards, c_bar, self._schedule)
         self._terms = np.zeros((3, self.m))
         self._views = tuple(_read_only_view(self._terms[i]) for i in (TERM_K1, TERM_K2, TERM_K3))
         self.reset()
@@ -297,8 +306,14 @@ class AdaptiveLaw(_Flagged):
     # ------------------------------------------------------------------ state
 
     def reset(self) -> None:
-        """Estimates back to k4_hat0, k5_hat0; first segment; flags and diagnostics cleared."""
+        """Estimates back to k4_hat0, k5_hat0 (projected into the guard's set when the
+        projection guard is on); first segment; flags and diagnostics cleared."""
         self._k4, self._k5 = self.k4_hat0, self.k5_hat0
+        if self._guard_bits & GUARD_PROJECTION:
+            g0 = float(self.gamma(0.0))
+            self._k4, self._k5 = project_estimates(
+                self._k4, self._k5, g0, self.c_bar[0], self.r4, self.r5
+            )
         self._t = 0.0
         self._g_t = self._g = self._s = math.nan
         self._schedule.index = 0
@@ -364,28 +379,34 @@ class AdaptiveLaw(_Flagged):
         self._check_x(x)
         seg = self._schedule.locate(t)
         g = self._gamma_at(t)
+        layer = self._c_bar_now() if self._guard_bits & GUARD_BOUNDARY_LAYER else math.inf
         s, ok = control_terms(
-            LAW_ADAPTIVE, seg.M, x, self.eps, self._k4, self._k5, g, self._terms, out
+            LAW_ADAPTIVE, seg.M, x, self.eps, self._k4, self._k5, g, self._terms, out, layer
         )
         self._s = s
         if not ok:
             self._flag(divergence_message(self._k4, self._k5, self.bound))
         return out
 
-    def advance(self, t: float, x: np.ndarray, dt: float) -> None:
+    def advance(self, t: float, x: np.ndarray, dt: float, saturated: bool = False) -> None:
         """Integrate (30)-(31) over [t, t + dt), exact for x and gamma held over the frame.
 
         The segment (R, K_t) is the one in force at t; estimates are continuous at
-        switches. Frozen (a no-op) once ``diverged`` is set.
+        switches. Frozen (a no-op) once ``diverged`` is set, and with the anti-windup guard
+        while ``saturated``; the projection guard projects the update below c_bar.
         """
         _check_dt(dt)
-        if self._diverged:
+        if self._diverged or (saturated and self._guard_bits & GUARD_ANTI_WINDUP):
+            if not self._diverged:
+                self._t = t + dt
             return
         self._check_x(x)
         seg = self._schedule.locate(t)
         g = self._gamma_at(t)
         s = norm_rkx(seg.M, x)
         k4, k5 = advance_estimates(self._k4, self._k5, s, self.r4, self.r5, g, dt)
+        if self._guard_bits & GUARD_PROJECTION and math.isfinite(k4) and math.isfinite(k5):
+            k4, k5 = project_estimates(k4, k5, g, self._c_bar_now(), self.r4, self.r5)
         if not (estimate_ok(k4, self.bound) and estimate_ok(k5, self.bound)):
             self._flag(divergence_message(k4, k5, self.bound))
         # freeze: keep a finite update (it shows the crossing), never a non-finite one
@@ -394,6 +415,10 @@ class AdaptiveLaw(_Flagged):
         if math.isfinite(k5):
             self._k5 = k5
         self._t = t + dt
+
+    def _c_bar_now(self) -> float:
+        """c_bar of the segment in force at the last lookup."""
+        return self.c_bar[self._schedule.index] if self.c_bar else math.inf
 
     # ------------------------------------------------------------------ summary
 
@@ -412,7 +437,28 @@ class AdaptiveLaw(_Flagged):
             "r5": self.r5,
             "bound": self.bound if math.isfinite(self.bound) else None,
             "R_schedule": self._schedule.to_list(),
+            "guards": list(self.guards),
+            "c_bar": list(self.c_bar) if self.c_bar else None,
         }
+
+
+def _guards(
+    guards: Sequence[str], c_bar: Sequence[float] | None, schedule: Schedule
+) -> tuple[tuple[str, ...], int, tuple[float, ...] | None]:
+    """Checked guard names, their bits, and c_bar (one positive value per segment)."""
+    unknown = [g for g in guards if g not in GUARDS]
+    if unknown:
+        raise AftcError(f"unknown guard(s) {', '.join(unknown)} (known: {', '.join(GUARDS)})")
+    bits = guard_bits(tuple(guards))
+    if bits & (GUARD_PROJECTION | GUARD_BOUNDARY_LAYER):
+        if c_bar is None or len(c_bar) != len(schedule.segments):
+            raise AftcError(
+                f"the projection and boundary-layer guards need c_bar for each of the "
+                f"{len(schedule.segments)} segments"
+            )
+        for v in c_bar:
+            positive("c_bar", v)
+    return tuple(guards), bits, None if c_bar is None else tuple(float(v) for v in c_bar)
 
 
 def _bound(bound: Any, *starts: float) -> float:

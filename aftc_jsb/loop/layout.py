@@ -38,8 +38,10 @@ W_PREV_UC = 8  # the linear plant's previous u_c (for the emulated rate limit)
 W_TERMS = 9  # rows W_TERMS + TERM_K1..K3: K1, K2, K3 of (23)
 W_ACT = W_TERMS + 3  # rows W_ACT + ACT_* (plant.actuators): the linear rungs' actuator states
 W_DELAYED = W_ACT + 3  # the actuator output of the last frame (the one-frame delay rung)
-W_ROWS = W_DELAYED + 1
+W_PREV_POS = W_DELAYED + 1  # the 6-DOF's previous actuator positions (rate-limit detection)
+W_ROWS = W_PREV_POS + 1
 EST_K4, EST_K5, EST_DIVERGED, EST_NORM = 0, 1, 2, 3  # k4_hat, k5_hat, flag, ||R K_t x||
+EST_SATURATED = 4  # 1: an actuator saturated or was rate-limited this frame (anti-windup)
 
 # --- log rows ----------------------------------------------------------------------------
 LOG_X = 0
@@ -50,7 +52,12 @@ LOG_EST = 4  # LOG_K4, LOG_K5, LOG_NORM
 LOG_POS = 5  # 6-DOF: raw position properties
 LOG_SAT = 6  # 6-DOF: saturation flags (set after the loop)
 LOG_ROWS = 7
-LOG_K4, LOG_K5, LOG_NORM = 0, 1, 2
+LOG_K4, LOG_K5, LOG_NORM, LOG_SATURATED = 0, 1, 2, 3
+
+# --- per-frame law table (TAB_ROWS, frames) --------------------------------------------
+TAB_GAMMA = 0  # gamma(t_k) of (27), (29)-(31)
+TAB_CBAR = 1  # the guards' c_bar = margin x the sampled-data bound of the segment (inf: none)
+TAB_ROWS = 2
 
 # --- fault-table rows --------------------------------------------------------------------
 FT_RHO, FT_SIGMA, FT_UD = 0, 1, 2  # eq. 17
@@ -72,7 +79,8 @@ P_DT = P_BOUND + 1  # frame period (s)
 P_TERRAIN_FT = P_DT + 1  # terrain elevation (flat), ft
 P_ACTUATORS = P_TERRAIN_FT + 1  # 1: the linear plant's inputs pass the aircraft's actuators
 P_DELAY = P_ACTUATORS + 1  # 1: and JSBSim's one-frame transport delay
-P_SIZE = P_DELAY + 1
+P_GUARDS = P_DELAY + 1  # bits GUARD_* of loop.equations (0: the paper's law)
+P_SIZE = P_GUARDS + 1
 
 # --- per-input constants ---------------------------------------------------------------
 CI_CMD_SCALE = 0  # command property units per paper unit

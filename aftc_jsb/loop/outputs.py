@@ -31,6 +31,7 @@ from aftc_jsb.loop.layout import (
     LOG_POS,
     LOG_ROWS,
     LOG_SAT,
+    LOG_SATURATED,
     LOG_U,
     LOG_UCMD,
     LOG_X,
@@ -43,7 +44,12 @@ from aftc_jsb.sysid.streams import package_versions
 
 PLANTS = ("6dof", "linear")
 PLANT_INDEX = {"6dof": PLANT_SIX, "linear": PLANT_LINEAR}
-_ESTIMATES = (("k4_hat", LOG_K4), ("k5_hat", LOG_K5), ("norm_RKx", LOG_NORM))
+_ESTIMATES = (
+    ("k4_hat", LOG_K4),
+    ("k5_hat", LOG_K5),
+    ("norm_RKx", LOG_NORM),
+    ("est_frozen", LOG_SATURATED),  # 1: saturated or rate-limited (the anti-windup guard's flag)
+)
 _FAULT_ROWS = (("rho", FT_RHO), ("sigma", FT_SIGMA), ("u_d", FT_UD))
 
 

@@ -21,6 +21,7 @@ from aftc_jsb import interrupts
 from aftc_jsb.atomic import prepare_output_dir
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
+from aftc_jsb.loop.bound import gain_bound, gain_bound_actuators
 from aftc_jsb.loop.closed_loop import ClosedLoop
 from aftc_jsb.loop.continuous import ATOL, RTOL, ContinuousPlant
 from aftc_jsb.loop.continuous import METHOD as CONTINUOUS_METHOD
@@ -30,10 +31,11 @@ from aftc_jsb.loop.outputs import PLANTS, RUN_FILES, RunLog, RunResult, fault_on
 from aftc_jsb.loop.rungs import CONTINUOUS, SAMPLED, check_rate, same_rate
 from aftc_jsb.loop.schedule import Schedule
 from aftc_jsb.loop.tables import jsbsim_fault_overrides, law_tables
+from aftc_jsb.plant.actuators import read_actuators
 from aftc_jsb.plant.coords import N_STATES, paper_coordinates
 from aftc_jsb.plant.envelope import Envelope
 from aftc_jsb.plant.linearize import LinearModel
-from aftc_jsb.plant.trim import restore
+from aftc_jsb.plant.trim import TrimPoint, restore
 from aftc_jsb.scenario.parse import Scenario
 from aftc_jsb.validate import matrix
 
@@ -62,6 +64,8 @@ class LawInputs:
     R: np.ndarray
     schedule: list[tuple[float, np.ndarray, np.ndarray]]
     gains_used: list[str] = field(default_factory=list)
+
+    c_bar: tuple[float, ...] | None = None  # the guards' bound per schedule segment
 
     def gain_schedule(self) -> Schedule:
         """The (R, K_t) schedule as the laws and the compiled frame use it."""
@@ -95,6 +99,51 @@ def _checked_gain(K: np.ndarray, path: Path, m: int) -> np.ndarray:
         raise AftcError(f"{path}: {exc}") from None
 
 
+GUARDS_NEEDING_BOUND = ("projection", "boundary_layer")
+
+
+def guard_bounds(
+    scenario: Scenario,
+    model: LinearModel,
+    gains: LawInputs | None,
+    rate_hz: float,
+    point: TrimPoint,
+) -> tuple[float, ...] | None:
+    """c_bar = margin x the sampled-data bound (rho = I) of every (R, K_t) segment at the
+    frame rate, for the projection and boundary-layer guards; None without them. The bound
+    is that of the loop ``law.guard_bound`` names: with the aircraft's actuator lags and
+    JSBSim's one-frame delay (the 6-DOF's loop), or the ZOH-sampled model alone. A segment
+    with no stabilising multiplier at that rate is refused, naming it."""
+    law = scenario.law
+    if gains is None or not any(g in law.guards for g in GUARDS_NEEDING_BOUND):
+        return None
+    lags = None
+    if law.guard_bound == "actuators+delay":
+        sim = restore(point)
+        acts = read_actuators(sim, paper_coordinates(point, sim.profile).position_trim)
+        lags = np.array([a.lag_rad_s for a in acts])
+    segments = [("before the first R switch", gains.R, gains.K_t)]
+    segments += [(f"from t = {ts:g} s", R, K) for ts, R, K in gains.schedule]
+    m = len(scenario.input_names)
+    out = []
+    for where, R, K in segments:
+        if lags is None:
+            b = gain_bound(model.a, model.b, K, R, np.ones(m), law.eps, rate_hz, where)
+        else:
+            b = gain_bound_actuators(
+                model.a, model.b, K, R, np.ones(m), law.eps, rate_hz, lags, where
+            )
+        if b.c_max <= 0.0:
+            raise AftcError(
+                f"scenario {scenario.name}: law.guards: no stabilising gain multiplier exists "
+                f"at {rate_hz:g} Hz ({law.guard_bound}) for the segment {where} (spectral "
+                "radius at c = 0: "
+                f"{b.radius_at_zero:.4g})"
+            )
+        out.append(law.guard_margin * b.c_max)
+    return tuple(out)
+
+
 def make_law(scenario: Scenario, gains: LawInputs | None, m: int) -> ControlLaw:
     """A fresh reference-class instance of the scenario's law (one per plant)."""
     law = scenario.law
@@ -113,6 +162,8 @@ def make_law(scenario: Scenario, gains: LawInputs | None, m: int) -> ControlLaw:
         r5=law.r5,
         R_schedule=gains.schedule,
         bound=law.bound,
+        guards=law.guards,
+        c_bar=gains.c_bar,
     )
 
 
@@ -132,13 +183,16 @@ def prepare_loop(
     if plants is None:
         raise AftcError(f"plant must be 6dof, linear, both or continuous, not {plant!r}")
     bundle, model, gains = _resolved_inputs(scenario, bundle, linear_model)
+    rate = rate_hz if rate_hz is not None else scenario_rate(scenario, bundle)
+    rate = check_rate(rate) if rate is not None else 1.0 / bundle.trim_point.dt
+    if gains is not None:
+        gains.c_bar = guard_bounds(scenario, model, gains, rate, bundle.trim_point)
     schedule = gains.gain_schedule() if gains else None
     m = len(scenario.input_names)
     external = (lambda: {p: law(scenario, gains, m) for p in plants}) if law else None
     loop = ClosedLoop(
         scenario, bundle.trim_point, model, schedule, plants, envelope or Envelope(), external,
-        rate_hz=rate_hz if rate_hz is not None else scenario_rate(scenario, bundle),
-        linear_rung=rung,
+        rate_hz=rate, linear_rung=rung, c_bar=gains.c_bar if gains else None,
     )  # fmt: skip
     loop.info = {
         "bundle": str(bundle.directory),
@@ -147,6 +201,8 @@ def prepare_loop(
         "dt": loop.dt,
         "rate_hz": loop.rate_hz,
         "linear_rung": rung,
+        "guards": list(scenario.law.guards),
+        "guard_c_bar": list(gains.c_bar) if gains and gains.c_bar else None,
         "fault_injection": loop.injection_note(),
         "law": "external (Python)" if law else scenario.law.kind,
         "input_limits": _input_limits(scenario.input_names, loop.limits),
@@ -262,8 +318,11 @@ def run_continuous(
     dt = point.dt if rate is None else 1.0 / check_rate(rate)
     frames = int(round(scenario.duration_s / dt))
     log = RunLog(frames, len(scenario.input_names), scenario.input_names, dt)
+    if gains is not None:
+        gains.c_bar = guard_bounds(scenario, model, gains, 1.0 / dt, point)
     schedule = gains.gain_schedule() if gains else None
-    tables = law_tables(scenario, schedule, log.t, len(scenario.input_names))
+    c_bar = gains.c_bar if gains else None
+    tables = law_tables(scenario, schedule, log.t, len(scenario.input_names), c_bar)
     sim = restore(point)
     coords = paper_coordinates(point, sim.profile)
     trim = np.array(coords.position_trim)

@@ -86,7 +86,6 @@ class SixDofPlant:
         return any(get() > 0.5 for get in self.wow)
 
 
-
 def input_constants(coords: PaperCoordinates, ref: np.ndarray) -> np.ndarray:
     """The per-input constants CI (CI_* rows) for the frame kernel."""
     CI = np.zeros((CI_ROWS, coords.m))

@@ -8,7 +8,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from aftc_jsb.loop.equations import LAW_ADAPTIVE, LAW_KINDS, LAW_NONE
-from aftc_jsb.loop.layout import FT_FW, FT_HI, FT_LO, FT_RATE, FT_RHO, FT_ROWS, FT_SIGMA, FT_UD
+from aftc_jsb.loop.layout import (
+    FT_FW,
+    FT_HI,
+    FT_LO,
+    FT_RATE,
+    FT_RHO,
+    FT_ROWS,
+    FT_SIGMA,
+    FT_UD,
+    TAB_CBAR,
+    TAB_GAMMA,
+    TAB_ROWS,
+)
 from aftc_jsb.loop.schedule import Schedule
 from aftc_jsb.plant.coords import N_STATES
 from aftc_jsb.plant.sim import Simulation
@@ -23,7 +35,7 @@ class LawTables:
     kind: int
     M_tab: np.ndarray  # (segments, 2, m, n): K_t and R K_t per segment
     seg: np.ndarray  # (frames,) int64: the segment of each frame
-    gam: np.ndarray  # (frames,): gamma(t_k)
+    gam: np.ndarray  # (TAB_ROWS, frames): gamma(t_k) and the guards' c_bar of each frame
 
 
 @dataclass
@@ -116,16 +128,27 @@ def emulate_jsbsim_faults(
     return FT
 
 
-def law_tables(scenario: Scenario, schedule: Schedule | None, t: np.ndarray, m: int) -> LawTables:
-    """Law kind, the gain stack per segment, the segment of each frame, gamma(t_k)."""
+def law_tables(
+    scenario: Scenario,
+    schedule: Schedule | None,
+    t: np.ndarray,
+    m: int,
+    c_bar: tuple[float, ...] | None = None,
+) -> LawTables:
+    """Law kind, the gain stack per segment, the segment of each frame, gamma(t_k) and the
+    guards' c_bar (one per schedule segment; None: no guard bound)."""
     law = scenario.law
-    gam = np.ones(len(t))
+    gam = np.ones((TAB_ROWS, len(t)))
+    gam[TAB_CBAR] = np.inf
     if schedule is None or law.kind == "none":
         return LawTables(
             LAW_NONE, np.zeros((1, 2, m, N_STATES)), np.zeros(len(t), dtype=np.int64), gam
         )
     kind = LAW_KINDS[law.kind]
+    seg = schedule.frame_segments(t)
     if kind == LAW_ADAPTIVE:
         gamma = law.gamma_function()
-        gam = np.array([gamma(float(tk)) for tk in t])
-    return LawTables(kind, schedule.gain_table(), schedule.frame_segments(t), gam)
+        gam[TAB_GAMMA] = [gamma(float(tk)) for tk in t]
+        if c_bar is not None:
+            gam[TAB_CBAR] = np.asarray(c_bar, dtype=float)[seg]
+    return LawTables(kind, schedule.gain_table(), seg, gam)

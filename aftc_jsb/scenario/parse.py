@@ -68,6 +68,9 @@ class LawSettings:
     r4: float
     r5: float
     bound: float = 1e9  # overflow bound on k4_hat, k5_hat (a run stops when one exceeds it)
+    guards: tuple[str, ...] = ()  # named variants (GUARD_NAMES); () is the paper's law
+    guard_margin: float = 0.5  # c_bar = margin x the sampled-data bound, in (0, 1)
+    guard_bound: str = "actuators+delay"  # the loop the bound is computed for (GUARD_BOUNDS)
 
     def gamma_function(self) -> Expression:
         """gamma(t) as a callable (paper eq. 29: bounded, positive)."""
@@ -141,6 +144,9 @@ class Scenario:
                 "r4": law.r4,
                 "r5": law.r5,
                 "bound": law.bound,
+                "guards": list(law.guards),
+                "guard_margin": law.guard_margin,
+                "guard_bound": law.guard_bound,
             },
             "faults": self.faults.to_dict(),
             "disturbances": {
@@ -408,12 +414,45 @@ def _law(sec: _Section, m: int, duration: float) -> LawSettings:
         r4=sec.number("r4", 20.0, lo=0.0, strict_lo=True),
         r5=sec.number("r5", 20.0, lo=0.0, strict_lo=True),
         bound=sec.number("bound", 1e9, lo=0.0, strict_lo=True),
+        guards=_guards(sec, kind),
+        guard_margin=_margin(sec),
+        guard_bound=sec.string("guard_bound", "actuators+delay", choices=GUARD_BOUNDS),
     )
     for name in ("k4_hat0", "k5_hat0"):
         if getattr(settings, name) > settings.bound:
             raise AftcError(f"{sec.where}.{name}: exceeds law.bound = {settings.bound:g}")
     sec.done()
     return settings
+
+
+GUARD_NAMES = ("projection", "boundary_layer", "anti_windup")
+GUARD_BOUNDS = ("actuators+delay", "sampled")  # with the aircraft's lags and JSBSim's delay
+
+
+def _guards(sec: _Section, kind: str) -> tuple[str, ...]:
+    """law.guards: a list of guard names (the adaptive law's named variants)."""
+    raw = sec._get("guards", [])
+    if not isinstance(raw, list) or not all(isinstance(g, str) for g in raw):
+        raise AftcError(f"{sec.where}.guards: expected a list of names ({', '.join(GUARD_NAMES)})")
+    unknown = [g for g in raw if g not in GUARD_NAMES]
+    if unknown:
+        raise AftcError(
+            f"{sec.where}.guards: unknown guard(s) {', '.join(unknown)} "
+            f"(known: {', '.join(GUARD_NAMES)})"
+        )
+    if len(set(raw)) != len(raw):
+        raise AftcError(f"{sec.where}.guards: a guard is named twice")
+    if raw and kind != "adaptive":
+        raise AftcError(f"{sec.where}.guards: guards apply to the adaptive law, not {kind!r}")
+    return tuple(g for g in GUARD_NAMES if g in raw)
+
+
+def _margin(sec: _Section) -> float:
+    """law.guard_margin in (0, 1)."""
+    v = sec.number("guard_margin", 0.5)
+    if not 0.0 < v < 1.0:
+        raise AftcError(f"{sec.where}.guard_margin: must be in (0, 1), got {v:g}")
+    return v
 
 
 def _faults(top: _Section, inputs: tuple[str, ...], duration: float) -> FaultSet:
