@@ -405,13 +405,13 @@ def test_a_worker_crash_fails_only_its_run(tmp_path: Path, monkeypatch: pytest.M
 
 # --- wall-clock limits and SIGTERM (issue 12, item 11) ---------------------------------------
 
-# base paper-fig-slow on the linear plant: 20 s runs take ~0.05 s, 900 s runs ~2.5 s.
+# base paper-fig-slow on the linear plant: 20 s runs take ~0.05 s, 3600 s runs ~4 s.
 SLOW: dict[str, Any] = {
     "name": "slow",
     "base": "paper-fig-slow",
     "plant": "linear",
     "run_timeout_s": 0.7,
-    "grid": {"duration_s": [20.0, 900.0, 20.0]},
+    "grid": {"duration_s": [20.0, 3600.0, 20.0]},
 }
 
 
