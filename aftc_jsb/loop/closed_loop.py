@@ -180,7 +180,12 @@ class ClosedLoop:
         self.IO = np.zeros((IO_ROWS, IO_WIDTH))
         self.raw_view = self.IO[IO_RAW, :RAW_AGL]  # the STATE_PROPERTIES values
         self.pos = self.IO[IO_POS, :m]
-        self.commands = self.IO[IO_CMD : IO_DIST + 1].reshape(-1)  # a view: the writes' source
+        rows = (
+            IO_DIST + 1
+            if any(j >= IO_WIDTH for _, _, j in (six.writes if six else []))
+            else IO_CMD + 1
+        )
+        self.commands = self.IO[IO_CMD:rows].reshape(-1)  # a view: the writes' source
         ds, self.TT = schedule_table(six.schedule if six else None, scenario.input_names)
         self.P[P_DS] = ds
         self.W = np.zeros((2, W_ROWS, N_STATES))
@@ -279,10 +284,12 @@ class ClosedLoop:
         """One frame of both plants; False once neither flies."""
         six_on = self.six_on
         if six_on:
-            raw = self._read_state()
+            six = self.six
+            raw = [get() for get in six.raw_get]
+            self.raw_view[:] = raw
             if k > 0:
-                self.pos[:] = [get() for get in self.six.pos_get]
-            if self._ground_contact(raw):
+                self.pos[:] = [get() for get in six.pos_get]
+            if raw[RAW_H] - six.terrain_ft < GEAR_CHECK_AGL_FT and six.ground_contact():
                 if k > 0:
                     self._six_after(k - 1)
                 self._stop("6dof", STOP_GROUND_CONTACT, k)

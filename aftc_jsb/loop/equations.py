@@ -44,7 +44,7 @@ def guard_bits(names: tuple[str, ...] | list[str]) -> int:
     return bits
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def one_minus_exp_over(a: float) -> float:
     """(1 - e^-a) / a for a >= 0, with its series near 0."""
     if a < SERIES_BELOW:
@@ -52,7 +52,7 @@ def one_minus_exp_over(a: float) -> float:
     return -math.expm1(-a) / a
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def norm_rkx(M: np.ndarray, x: np.ndarray) -> float:
     """||R K_t x||, the signal of (27), (28), (30), (31)."""
     s2 = 0.0
@@ -64,7 +64,7 @@ def norm_rkx(M: np.ndarray, x: np.ndarray) -> float:
     return math.sqrt(s2)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def control_terms(
     kind: int,
     M: np.ndarray,
@@ -114,7 +114,7 @@ def control_terms(
     return s, True
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def estimate_step(k_hat: float, r: float, gamma: float, dt: float, drive: float) -> float:
     """One frame of dk/dt = -r gamma k + r drive, exact for x and gamma held over dt.
 
@@ -125,7 +125,7 @@ def estimate_step(k_hat: float, r: float, gamma: float, dt: float, drive: float)
     return k_hat * math.exp(-a) + r * drive * dt * one_minus_exp_over(a)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def advance_estimates(
     k4_hat: float, k5_hat: float, s: float, r4: float, r5: float, gamma: float, dt: float
 ) -> tuple[float, float]:
@@ -136,13 +136,13 @@ def advance_estimates(
     )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def estimate_ok(k_hat: float, bound: float) -> bool:
     """An estimate is usable: finite and not above ``bound``."""
     return math.isfinite(k_hat) and k_hat <= bound
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def boundary_layer(k4_hat: float, k5_hat: float, gamma: float, c_bar: float) -> float:
     """delta such that K2's gain k4_hat**2 / (k4_hat max(s, delta) + gamma) plus K3's
     k5_hat / 2 stays below c_bar near the origin; K2 is the paper's (27) for s >= delta.
@@ -157,13 +157,13 @@ def boundary_layer(k4_hat: float, k5_hat: float, gamma: float, c_bar: float) -> 
     return max(0.0, (k4_hat * k4_hat / allowance - gamma) / k4_hat)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def multiplier_at_origin(k4_hat: float, k5_hat: float, gamma: float) -> float:
     """c at x = 0, its largest value: k4_hat**2 / gamma + k5_hat / 2 (from (27)-(28))."""
     return k4_hat * k4_hat / gamma + 0.5 * k5_hat
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def project_estimates(
     k4_hat: float, k5_hat: float, gamma: float, c_bar: float, r4: float, r5: float
 ) -> tuple[float, float]:

@@ -121,7 +121,7 @@ from aftc_jsb.scenario.faults import faulted_input
 SATURATION_TOL = 1e-6  # an output this close to a limit, or a step this close to the rate
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def law_step(kind, M, gamma, c_bar, P, S) -> None:  # noqa: ANN001
     """u (S[W_U]) from x (S[W_X]) by (23); a non-finite u flags the plant as diverged.
     With the boundary-layer guard K2's gain is capped by ``c_bar``."""
@@ -147,7 +147,7 @@ def law_step(kind, M, gamma, c_bar, P, S) -> None:  # noqa: ANN001
         est[EST_DIVERGED] = 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def estimates_step(kind, gamma, c_bar, P, S) -> None:  # noqa: ANN001
     """(30)-(31) over the frame; an estimate that overflows flags the plant and is not kept.
     Guards: frozen while saturated (anti-windup); projected below ``c_bar`` (projection)."""
@@ -171,7 +171,7 @@ def estimates_step(kind, gamma, c_bar, P, S) -> None:  # noqa: ANN001
         est[EST_K5] = k5
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def apply_faults(k, FT, ref, S) -> None:  # noqa: ANN001
     """u_c = eq. 17 about ``ref`` + F w(t) + G(x), into S[W_UC]."""
     for j in range(ref.shape[0]):
@@ -182,7 +182,7 @@ def apply_faults(k, FT, ref, S) -> None:  # noqa: ANN001
         )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def log_common(k, FT, S, L) -> None:  # noqa: ANN001
     """x, the law's u, the disturbance and the estimates of frame k."""
     m = FT.shape[2]
@@ -197,7 +197,7 @@ def log_common(k, FT, S, L) -> None:  # noqa: ANN001
     L[k, LOG_EST, LOG_SATURATED] = S[W_EST, EST_SATURATED]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def linear_actuators(k, P, CI, FT, S) -> None:  # noqa: ANN001
     """u_c through the aircraft's actuators (:func:`aftc_jsb.plant.actuators.actuator_step`),
     with fault-reduced rate and position limits; the output replaces u_c."""
@@ -217,13 +217,14 @@ def linear_actuators(k, P, CI, FT, S) -> None:  # noqa: ANN001
         S[W_UC, j] = out
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def linear_frame(k, kind, M, gamma, c_bar, P, CI, Phi, Gamma, FT, S, L) -> float:  # noqa: ANN001
     """One frame of the linear reference: law, eq. 17, disturbance, emulated limits, exact
     ZOH step, log, estimates; on the actuator rungs the aircraft's actuators (and the
     one-frame delay) act on u_c. Returns max |x_{k+1}| (inf if non-finite)."""
     ref = CI[CI_REF]
     m = ref.shape[0]
+    guards = int(P[P_GUARDS])
     law_step(kind, M, gamma, c_bar, P, S)
     apply_faults(k, FT, ref, S)
     S[W_EST, EST_SATURATED] = 0.0
@@ -237,7 +238,9 @@ def linear_frame(k, kind, M, gamma, c_bar, P, CI, Phi, Gamma, FT, S, L) -> float
                 uc = min(max(uc, S[W_PREV_UC, j] - step), S[W_PREV_UC, j] + step)
             S[W_UC, j] = min(max(uc, FT[FT_LO, k, j]), FT[FT_HI, k, j])
             S[W_PREV_UC, j] = S[W_UC, j]
-            if not CI[CI_MIN, j] <= S[W_UC, j] <= CI[CI_MAX, j] or S[W_UC, j] != uc:
+            if guards & GUARD_ANTI_WINDUP and (
+                not CI[CI_MIN, j] <= S[W_UC, j] <= CI[CI_MAX, j] or S[W_UC, j] != uc
+            ):
                 S[W_EST, EST_SATURATED] = 1.0  # beyond the aircraft's limits, or emulated
     log_common(k, FT, S, L)
     for j in range(m):
@@ -261,7 +264,7 @@ def linear_frame(k, kind, M, gamma, c_bar, P, CI, Phi, Gamma, FT, S, L) -> float
     return big
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def six_state(raw, P, TT, S) -> int:  # noqa: ANN001
     """x from JSBSim values (from the local trim when a schedule is set); the stop code."""
     x = S[W_X]
@@ -277,7 +280,7 @@ def six_state(raw, P, TT, S) -> int:  # noqa: ANN001
     return code
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def six_command(k, kind, M, gamma, c_bar, P, CI, FT, S, IO) -> None:  # noqa: ANN001
     """The law on the 6-DOF; IO[IO_CMD] gets the command values' deviation part and
     IO[IO_DIST] the disturbance property values (property units).
@@ -297,10 +300,9 @@ def six_command(k, kind, M, gamma, c_bar, P, CI, FT, S, IO) -> None:  # noqa: AN
         IO[IO_DIST, j] = (S[W_D, j] + FT[FT_FW, k, j]) / CI[CI_POS_SCALE, j]
 
 
-@njit(cache=True)
-def six_after(k, kind, gamma, c_bar, P, CI, FT, pos, S, L) -> None:  # noqa: ANN001
-    """After JSBSim's step: log frame k (applied u from the local trim), detect saturation
-    and rate limiting from the positions, and advance the estimates."""
+@njit(cache=True, inline="always")
+def six_saturation(k, P, CI, pos, S) -> None:  # noqa: ANN001
+    """EST_SATURATED: an actuator position at its limit, or moved at its rate limit."""
     S[W_EST, EST_SATURATED] = 0.0
     for j in range(CI.shape[1]):
         dev = pos[j] * CI[CI_POS_SCALE, j] - CI[CI_POS_TRIM, j]
@@ -310,6 +312,14 @@ def six_after(k, kind, gamma, c_bar, P, CI, FT, pos, S, L) -> None:  # noqa: ANN
         if k > 0 and step >= CI[CI_RATE, j] * P[P_DT] * (1.0 - SATURATION_TOL):
             S[W_EST, EST_SATURATED] = 1.0
         S[W_PREV_POS, j] = pos[j]
+
+
+@njit(cache=True, inline="always")
+def six_after(k, kind, gamma, c_bar, P, CI, FT, pos, S, L) -> None:  # noqa: ANN001
+    """After JSBSim's step: log frame k (applied u from the local trim), detect saturation
+    and rate limiting from the positions, and advance the estimates."""
+    if int(P[P_GUARDS]) & GUARD_ANTI_WINDUP:
+        six_saturation(k, P, CI, pos, S)
     log_common(k, FT, S, L)
     for j in range(CI.shape[1]):
         p = pos[j]

@@ -46,7 +46,7 @@ class ActuatorModel:
                 for k, v in asdict(self).items()}  # fmt: skip
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def actuator_step(
     u: float,
     lag: float,

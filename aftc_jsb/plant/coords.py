@@ -45,7 +45,7 @@ TT_X, TT_U = 0, 1
 N_STATES = len(STATE_NAMES)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def paper_state(raw: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> None:
     """x = [dv, dalpha, dq, dtheta, dh] (m/s, deg, deg/s, deg, m; erratum 9) from JSBSim values.
 
@@ -58,7 +58,7 @@ def paper_state(raw: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> None:
     out[4] = raw[RAW_H] * FT_TO_M - (offsets[OFF_H0] + raw[RAW_S] * offsets[OFF_TAN_GAMMA0])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def schedule_offsets(
     table: np.ndarray, ds: float, s: float, out_x: np.ndarray, out_u: np.ndarray
 ) -> None:

@@ -73,7 +73,7 @@ class Envelope:
         return asdict(self)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def envelope_code(x: np.ndarray, alpha_deg: float, agl_ft: float, limits: np.ndarray) -> int:
     """STOP_NONE inside the envelope, else the code of the first limit that failed.
 

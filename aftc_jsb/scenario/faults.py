@@ -46,7 +46,7 @@ STUCK_KEYS = {
 }
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def faulted_input(u: float, ref: float, rho: float, sigma: float, u_d: float) -> float:
     """u_c = ref + rho (u - ref) + sigma u_d: eq. 17 for one actuator, about ``ref``."""
     return ref + rho * (u - ref) + sigma * u_d
