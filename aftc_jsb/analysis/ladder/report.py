@@ -13,7 +13,7 @@ from matplotlib.figure import Figure
 from aftc_jsb.analysis.ladder.run import LadderResult
 from aftc_jsb.atomic import write_atomic, write_json_atomic, write_text_atomic
 from aftc_jsb.loop.rungs import CONTINUOUS, SAMPLED, SAMPLED_ACTUATORS, SAMPLED_ACTUATORS_DELAY
-from aftc_jsb.plant.coords import STATE_LABELS, STATE_NAMES, STATE_UNITS
+from aftc_jsb.plant.coords import STATE_NAMES, STATE_UNITS
 
 STEP_ADDS = {
     CONTINUOUS: "the paper's own setting: the linear model in continuous time, the law "
@@ -68,13 +68,14 @@ def report(result: LadderResult, paths: dict[str, Path]) -> str:
 def _table(rows: list[dict[str, Any]]) -> str:
     head = (
         "| rung | rate Hz | termination | k4_hat max | k5_hat max | c max | "
-        "settling after fault s | final abs dh m | chatter /s |\n"
-        "|---|---|---|---|---|---|---|---|---|\n"
+        "settling after fault s | final abs dh m | max abs dalpha, 2nd half, deg | chatter /s |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n"
     )
     lines = [
         f"| {r['rung']} | {r['rate_hz']:g} | {r['termination']} | {_fmt(r['k4_hat_max'])} | "
         f"{_fmt(r['k5_hat_max'])} | {_fmt(r['c_max_reached'])} | "
         f"{_fmt(r['settling_time_after_fault_s'])} | {_fmt(r['final_abs_x'].get('dh'))} | "
+        f"{_fmt(r['max_abs_x_last_half'].get('dalpha'))} | "
         f"{_fmt(r['chatter_reversals_per_s'], '.1f')} |"
         for r in rows
     ]
@@ -151,6 +152,13 @@ def _claim(rows: list[dict[str, Any]], k5_ref: float | None) -> str:
     return "the paper's claim did not survive this step."
 
 
+def _style(rr: Any) -> dict[str, Any]:
+    """Line style: the continuous rung (the paper's setting) bold black, the rest thin."""
+    if rr.rung == CONTINUOUS:
+        return {"lw": 2.2, "color": "black", "label": rr.label, "zorder": 5}
+    return {"lw": 0.9, "label": rr.label}
+
+
 def figure_estimates(result: LadderResult) -> Figure:
     """The paper's Figure 1 (k4_hat, k5_hat) with every rung overlaid (log scale)."""
     fig = Figure(figsize=(9, 6), layout="constrained")
@@ -160,13 +168,14 @@ def figure_estimates(result: LadderResult) -> Figure:
         for ax, name in zip(axes, ("k4_hat", "k5_hat"), strict=True):
             v = rr.result.log[f"{rr.plant}.{name}"].to_numpy()
             if np.any(np.isfinite(v)):
-                ax.plot(t, v, lw=1.0, label=rr.label)
+                ax.plot(t, v, **_style(rr))
     for ax, name in zip(axes, ("k4_hat", "k5_hat"), strict=True):
         ax.set_yscale("log")
         ax.set_ylabel(name)
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("t [s]")
-    axes[0].legend(fontsize=6, ncol=2)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=4,
+               fontsize=6)  # fmt: skip
     fig.suptitle(f"{result.scenario.name}: Figure 1 on every rung")
     return fig
 
@@ -176,22 +185,22 @@ def figure_states(result: LadderResult) -> Figure:
     the runs that completed."""
     fig = Figure(figsize=(9, 10), layout="constrained")
     axes = fig.subplots(len(STATE_NAMES), 1, sharex=True)
-    for i, (name, label, unit) in enumerate(zip(STATE_NAMES, STATE_LABELS, STATE_UNITS,
-                                                strict=True)):  # fmt: skip
+    for i, (name, unit) in enumerate(zip(STATE_NAMES, STATE_UNITS, strict=True)):
         ax = axes[i]
         span = []
         for rr in result.runs:
             t = rr.result.log["t"].to_numpy()
             x = rr.result.log[f"{rr.plant}.x_{name}"].to_numpy()
-            ax.plot(t, x, lw=1.0, label=rr.label)
+            ax.plot(t, x, **_style(rr))
             if rr.result.terminations[rr.plant] == "completed":
                 span.append(np.nanmax(np.abs(x)))
         if span:
             lim = 1.1 * max(span)
             ax.set_ylim(-lim, lim)
-        ax.set_ylabel(f"{label} [{unit}]")
+        ax.set_ylabel(f"{name} [{unit}]")
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("t [s]")
-    axes[0].legend(fontsize=6, ncol=2)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=4,
+               fontsize=6)  # fmt: skip
     fig.suptitle(f"{result.scenario.name}: Figure 2 on every rung (axes: completed runs)")
     return fig

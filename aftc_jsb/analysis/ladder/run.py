@@ -27,7 +27,7 @@ from aftc_jsb.loop.outputs import RunResult, fault_onset, json_safe
 from aftc_jsb.loop.rungs import CONTINUOUS, LINEAR_RUNGS, SAMPLED, SIX_DOF, check_rate
 from aftc_jsb.loop.runner import resolve_gains, run
 from aftc_jsb.plant.actuators import ActuatorModel, read_actuators
-from aftc_jsb.plant.coords import paper_coordinates
+from aftc_jsb.plant.coords import STATE_NAMES, paper_coordinates
 from aftc_jsb.plant.trim import restore
 from aftc_jsb.progress import progress
 from aftc_jsb.scenario.parse import Scenario
@@ -126,10 +126,23 @@ def ladder_row(rr: RungRun, actuators: tuple[ActuatorModel, ...]) -> dict[str, A
         "peak_command": _peak_commands(log, p, sc.input_names, actuators, alive),
         "peak_rate_demand": _rate_demands(log, p, sc.input_names, actuators, alive, dt),
         "final_abs_x": {s: _abs(v["final"]) for s, v in summary["states"].items()},
+        "max_abs_x_last_half": _late_peaks(log, p, alive),
         "settling_time_after_fault_s": None if None in settle else max(settle),
         "chatter_reversals_per_s": _chatter(log, p, sc.input_names, alive, dt),
         "converged": summary["converged"],
     }
+
+
+def _late_peaks(log: Any, p: str, alive: np.ndarray) -> dict[str, float | None]:
+    """max |x_i| over the second half of what the plant flew (a limit cycle shows here)."""
+    idx = np.nonzero(alive)[0]
+    late = idx[len(idx) // 2 :]
+    out: dict[str, float | None] = {}
+    for name in STATE_NAMES:
+        x = log[f"{p}.x_{name}"].to_numpy()[late]
+        x = x[np.isfinite(x)]
+        out[name] = float(np.max(np.abs(x))) if x.size else None
+    return out
 
 
 def _abs(v: float | None) -> float | None:
