@@ -89,6 +89,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         out=args.out,
         seed=args.seed,
         dt=args.dt,
+        episode_s=args.episode_s,
     )
     _print_identification(res)
     return 0
@@ -404,8 +405,19 @@ def build_parser() -> argparse.ArgumentParser:
         "identify", parents=[common], help="trim, linearise, excite and log, identify A and B"
     )
     _add_condition(p)
-    p.add_argument("--duration", type=float, default=120.0, help="log length, s (default 120)")
-    p.add_argument("--seed", type=int, default=0, help="excitation seed")
+    p.add_argument(
+        "--duration", type=float, default=120.0, help="total log length, s (default 120)"
+    )
+    p.add_argument(
+        "--episode-s",
+        type=float,
+        nargs="?",
+        const=10.0,
+        default=None,
+        help="cut --duration into episodes of this length, each from the restored trim "
+        "(alone: 10 s, about 150 ft of descent on cvf; default: one flight)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="excitation seed (episode i: seed + i)")
     p.add_argument("--out", required=True, help="output folder (a model bundle)")
     p.set_defaults(func=cmd_identify)
 

@@ -27,6 +27,7 @@ from aftc_jsb.plant.linear_plant import discretize, simulate
 from aftc_jsb.plant.linearize import LinearModel, jacobian
 from aftc_jsb.plant.sim import DEFAULT_DT
 from aftc_jsb.plant.trim import TrimPoint, trim
+from aftc_jsb.sysid.episodes import check_flyable, collect_episodes, plan_episodes
 from aftc_jsb.sysid.excitation import ExcitationSpec, MultisineSpec, generate
 from aftc_jsb.sysid.identify import IdentifiedModel, compare_eigenvalues, identify
 from aftc_jsb.sysid.streams import PARQUET_RECORD, Streams, check_length, collect
@@ -82,9 +83,14 @@ def trim_and_identify(
     seed: int = 0,
     dt: float = DEFAULT_DT,
     gains: Sequence[tuple[np.ndarray, Sequence[np.ndarray]]] = (),
+    episode_s: float | None = None,
 ) -> IdentifyResult:
     """Trim at frame time ``dt``, linearise, excite and log, identify, learn K_t for each
     ``(Q, [R, ...])`` of ``gains``: a new bundle, built beside ``out`` and swapped in whole.
+
+    ``episode_s`` cuts the ``duration_s`` of data into episodes of that length, each from the
+    restored trim point (None: one flight). A flight that would reach the ground is refused
+    before flying.
 
     When collection stops early the bundle is left as it was and the streams are kept in
     ``<out>.stopped/streams`` (for ``learn --allow-partial``).
@@ -93,7 +99,7 @@ def trim_and_identify(
     check_length(duration_s, dt)  # before any work: a one-line refusal, no allocation
     with mf.staged(out) as stage:
         condition = (speed_kt, gamma_deg, altitude_ft)
-        res = _identify_into(stage, out, aircraft, condition, duration_s, seed, dt)
+        res = _identify_into(stage, out, aircraft, condition, (duration_s, episode_s), seed, dt)
         mf.write_manifest(stage)
         learned = [p for Q, Rs in gains for p in learn_bundle_gains(stage, Q, list(Rs))]
     return dataclasses.replace(
@@ -112,21 +118,14 @@ def _identify_into(
     final: Path,
     aircraft: str,
     condition: tuple[float | None, float | None, float | None],
-    duration_s: float,
+    durations: tuple[float, float | None],
     seed: int,
     dt: float,
 ) -> IdentifyResult:
     """Trim, linearise, excite and log, identify; write everything into ``out``."""
     point = trim(aircraft, *condition, dt=dt)
     jac = jacobian(point)
-    spec = approach_excitation(jac.input_names, duration_s, seed, point.dt)
-    streams = collect(
-        point,
-        generate(spec),
-        behaviour_gain(jac),
-        reference=True,
-        description={**spec.to_dict(), "behaviour": BEHAVIOUR_POLICY},
-    )
+    streams = collect_streams(point, jac, *durations, seed=seed)
     if streams.termination != "completed":
         kept = save_streams(streams, stopped_streams_dir(final))
         raise AftcError(
@@ -137,7 +136,13 @@ def _identify_into(
     save_streams(streams, out / bnd.STREAMS_DIR)
     _, X, U = streams.arrays()
     fit = identify(
-        X, U, point.dt, state_names=STATE_NAMES, input_names=jac.input_names, units=jac.units
+        X,
+        U,
+        point.dt,
+        state_names=STATE_NAMES,
+        input_names=jac.input_names,
+        units=jac.units,
+        episodes=streams.episodes(),
     )
     ident = identified_model(fit, point, streams)
     jac.save_json(out / bnd.JACOBIAN_FILE)
@@ -151,6 +156,29 @@ def _identify_into(
     )
     _identification_figure(point, jac, ident, out / "identification.png")
     return IdentifyResult(out, point, jac, ident, fit, comparison, streams)
+
+
+def collect_streams(
+    point: TrimPoint,
+    jac: LinearModel,
+    duration_s: float,
+    episode_s: float | None = None,
+    seed: int = 0,
+) -> Streams:
+    """Check the flight can be flown, then fly one excited flight (or episodes) and twins."""
+    count, frames = plan_episodes(duration_s, episode_s, point.dt)
+    flight_s = frames * point.dt
+    check_flyable(point, flight_s, total_s=duration_s)
+    K_b = behaviour_gain(jac)
+
+    def excitation(i: int) -> tuple[np.ndarray, dict[str, Any]]:
+        spec = approach_excitation(jac.input_names, flight_s, seed + i, point.dt)
+        return generate(spec), {**spec.to_dict(), "behaviour": BEHAVIOUR_POLICY}
+
+    if episode_s is None:
+        signal, description = excitation(0)
+        return collect(point, signal, K_b, reference=True, description=description)
+    return collect_episodes(point, excitation, count, K_b)
 
 
 def approach_excitation(
@@ -269,6 +297,7 @@ def learn_gain(
         X,
         U,
         **_learner_settings(float(meta["dt"])),
+        episodes=streams.episodes(),
         state_names=meta["state_names"],
         input_names=meta["input_names"],
         units=meta["units"],

@@ -55,7 +55,6 @@ def _finite_rows(name: str, a: np.ndarray) -> None:
         )
 
 
-
 def _default_names(k: int, paper: tuple[str, ...], prefix: str) -> tuple[str, ...]:
     """The paper's names when k matches them, else prefix1 .. prefixk."""
     return paper if k == len(paper) else tuple(f"{prefix}{i + 1}" for i in range(k))
@@ -256,11 +255,10 @@ def _windows(
     return L, a, a + L
 
 
-
 def _check_streams(
-    t: Any, X: Any, U: Any
+    t: Any, X: Any, U: Any, bounds: list[tuple[int, int]] | None = None
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Finite t (N,), X (N, n), U (N, m) with t strictly increasing; also the steps h."""
+    """Finite t (N,), X (N, n), U (N, m), t strictly increasing in each episode; steps h."""
     if X is None or U is None:
         raise AftcError("build_learning_data needs t, X, U arrays or a streams DataFrame")
     t, X, U = (np.asarray(v, dtype=float) for v in (t, X, U))
@@ -273,9 +271,79 @@ def _check_streams(
     for name, v in (("t", t), ("X", X), ("U", U)):
         _finite_rows(name, v)
     h = np.diff(t)
-    if (h <= 0).any():
-        raise AftcError(f"t must increase strictly (row {int(np.flatnonzero(h <= 0)[0]) + 1})")
+    inside = np.ones(h.size, dtype=bool)
+    for lo, _ in (bounds or [])[1:]:
+        inside[lo - 1] = False  # the step from one episode to the next is no step
+    if (h[inside] <= 0).any():
+        row = int(np.flatnonzero((h <= 0) & inside)[0]) + 1
+        raise AftcError(f"t must increase strictly within an episode (row {row})")
+    if not inside.all():
+        h = h.copy()
+        h[~inside] = float(np.median(h[inside])) if inside.any() else 1.0
     return t, X, U, h
+
+
+def _smooth_rows(
+    X: np.ndarray,
+    U: np.ndarray,
+    XX: np.ndarray,
+    dt: float,
+    L: int,
+    a: np.ndarray,
+    bounds: list[tuple[int, int]],
+    quadrature: str,
+) -> tuple[np.ndarray | None, ...]:
+    """Smooth-window rows computed episode by episode (windows never leave their episode)."""
+    parts = []
+    for lo, hi in bounds:
+        mine = a[(a >= lo) & (a < hi)] - lo
+        if mine.size:
+            parts.append(smooth_rows(X[lo:hi], U[lo:hi], XX[lo:hi], dt, L, mine, quadrature))
+    return tuple(
+        None if parts[0][k] is None else np.concatenate([p[k] for p in parts])
+        for k in range(len(parts[0]))
+    )
+
+
+def _episode_bounds(episodes: Any, n_frames: int) -> list[tuple[int, int]]:
+    """[start, stop) of each episode (one episode when None); non-decreasing indices."""
+    if episodes is None:
+        return [(0, n_frames)]
+    ep = np.asarray(episodes)
+    if ep.shape != (n_frames,) or (n_frames > 1 and np.any(np.diff(ep) < 0)):
+        raise AftcError(
+            f"episodes must be {n_frames} non-decreasing indices (one per frame), "
+            f"got shape {ep.shape}"
+        )
+    cuts = np.flatnonzero(np.diff(ep) != 0) + 1
+    edges = [0, *cuts.tolist(), n_frames]
+    return list(zip(edges[:-1], edges[1:], strict=True))
+
+
+def _episode_windows(
+    bounds: list[tuple[int, int]], interval_frames: int | None, stride: int | None, p: int
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """Interval starts/ends inside each episode (an interval never spans two episodes)."""
+    if len(bounds) == 1:
+        return _windows(bounds[0][1], interval_frames, stride, p)
+    if interval_frames is None:
+        raise AftcError("episodic streams need interval_frames (intervals per episode)")
+    starts, ends = [], []
+    for lo, hi in bounds:
+        L = integer("interval_frames", interval_frames, minimum=1)
+        step = L if stride is None else integer("stride_frames", stride, minimum=1)
+        usable = hi - lo - 2
+        rows = (usable - L) // step + 1 if usable >= L else 0
+        a = lo + 1 + step * np.arange(max(rows, 0))
+        starts.append(a)
+        ends.append(a + L)
+    a, b = np.concatenate(starts), np.concatenate(ends)
+    if a.size < p + 1:
+        raise AftcError(
+            f"{len(bounds)} episodes give {a.size} intervals of {interval_frames} frames, need "
+            f"> {p} (the unknown count): use longer episodes or shorter intervals"
+        )
+    return int(interval_frames), a.astype(int), b.astype(int)
 
 
 def _channel_rms(
@@ -310,8 +378,12 @@ def build_learning_data(
     units: Mapping[str, str] | None = None,
     provenance: Mapping[str, Any] | None = None,
     rank_rtol: float = 1e-8,
+    episodes: Any = None,
 ) -> LearningData:
     """Build dxx, Ixx, Ixu (and Ix) once from streams (arrays or a DataFrame) for (19)-(21).
+
+    ``episodes`` (one non-decreasing index per frame): separate trajectories; no interval
+    (integral or end difference) spans two of them.
 
     ``U[k]`` is held over [t_k, t_k+1).  Intervals are ``interval_frames`` long (default: at
     least 60 intervals and twice the unknown count) and start every ``stride_frames`` frames
@@ -328,7 +400,8 @@ def build_learning_data(
         input_names = tuple(input_names or PAPER_INPUT_NAMES)
         provenance = {"source": "DataFrame", **dict(provenance or {})}
         t, X, U = streams_arrays(t, state_names, input_names)
-    t, X, U, h = _check_streams(t, X, U)
+    bounds = _episode_bounds(episodes, np.asarray(t).shape[0])
+    t, X, U, h = _check_streams(t, X, U, bounds)
     _check_choices(quadrature, window)
     n, m = X.shape[1], U.shape[1]
     state_names = _check_names("state", state_names, n, PAPER_STATE_NAMES, "x")
@@ -336,7 +409,7 @@ def build_learning_data(
     p = n_sym(n) + m * n + (n if affine else 0)
     if window == "smooth":
         interval_frames, stride_frames = _smooth_defaults(t.size, interval_frames, stride_frames, p)
-    L, a, b = _windows(t.size, interval_frames, stride_frames, p)
+    L, a, b = _episode_windows(bounds, interval_frames, stride_frames, p)
     rank_rtol = positive("rank_rtol", rank_rtol)
     notes: list[str] = []
     dt = float(np.median(h))
@@ -348,7 +421,7 @@ def build_learning_data(
             quadrature = "trapezoid"
     XX = outer(X)
     if window == "smooth":
-        dxx, ixx, ixu, ix, iw = smooth_rows(X, U, XX, dt, L, a, quadrature)
+        dxx, ixx, ixu, ix, iw = _smooth_rows(X, U, XX, dt, L, a, bounds, quadrature)
         ix = ix if affine else None
     else:
         dxx, ixx, ixu, ix, iw = box_rows(X, U, XX, h, dt, a, b, affine, quadrature)
@@ -360,7 +433,7 @@ def build_learning_data(
         ixu=ixu,
         ix=ix,
         iw=iw,
-        lengths=t[b] - t[a],
+        lengths=(b - a) * dt if len(bounds) > 1 else t[b] - t[a],
         dt=dt,
         interval_frames=L,
         quadrature=quadrature,
@@ -373,7 +446,6 @@ def build_learning_data(
         channel_rms=_channel_rms(X, U, state_names, input_names),
         window=window,
     )
-
 
 
 def learning_data_from_integrals(
@@ -428,7 +500,6 @@ def learning_data_from_integrals(
         provenance=dict(provenance or {}),
         rank_rtol=rank_rtol,
     )
-
 
 
 def implied_model(data: LearningData) -> tuple[np.ndarray, np.ndarray]:

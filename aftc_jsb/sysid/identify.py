@@ -211,10 +211,28 @@ class _Regressor:
     affine: bool
 
 
+def same_episode(n_frames: int, episodes: Any = None) -> np.ndarray:
+    """Mask of the transitions k -> k+1 that stay inside one episode (all when None)."""
+    if episodes is None:
+        return np.ones(n_frames - 1, dtype=bool)
+    ep = np.asarray(episodes)
+    if ep.shape != (n_frames,):
+        raise AftcError(f"episodes must have one index per frame ({n_frames}), got {ep.shape}")
+    return ep[1:] == ep[:-1]
+
+
 def _regressor(
-    X: np.ndarray, U: np.ndarray, method: str, affine: bool, sn: tuple, un: tuple
+    X: np.ndarray,
+    U: np.ndarray,
+    method: str,
+    affine: bool,
+    sn: tuple,
+    un: tuple,
+    keep: np.ndarray | None = None,
 ) -> _Regressor:
     x0, x1, u0 = X[:-1], X[1:], U[:-1]
+    if keep is not None:
+        x0, x1, u0 = x0[keep], x1[keep], u0[keep]
     xs = x0 if method == "discrete-log" else 0.5 * (x0 + x1)
     cols = [xs, u0] + ([np.ones((xs.shape[0], 1))] if affine else [])
     labels = tuple(f"state '{s}'" for s in sn) + tuple(f"input '{u}'" for u in un)
@@ -351,12 +369,19 @@ def _integral_model(
 
 
 def _fit_stats(
-    X: np.ndarray, U: np.ndarray, A: np.ndarray, B: np.ndarray, c: np.ndarray, dt: float
+    X: np.ndarray,
+    U: np.ndarray,
+    A: np.ndarray,
+    B: np.ndarray,
+    c: np.ndarray,
+    dt: float,
+    keep: np.ndarray | None = None,
 ) -> tuple[tuple[float, ...], ...]:
     """Per state: one-step residual RMS (exact ZOH prediction), normalised residual, R^2."""
     Phi, Gamma, cd = zoh_discretize(A, B, dt, c)
-    inc = X[1:] - X[:-1]
-    res = X[1:] - (X[:-1] @ Phi.T + U[:-1] @ Gamma.T + cd)
+    keep = np.ones(X.shape[0] - 1, dtype=bool) if keep is None else keep
+    inc = (X[1:] - X[:-1])[keep]
+    res = (X[1:] - (X[:-1] @ Phi.T + U[:-1] @ Gamma.T + cd))[keep]
     rms = np.sqrt(np.mean(res**2, axis=0))
     inc_rms = np.sqrt(np.mean(inc**2, axis=0))
     ss_tot = np.sum((inc - inc.mean(axis=0)) ** 2, axis=0)
@@ -380,8 +405,12 @@ def identify(
     max_condition: float = MAX_CONDITION,
     samples_per_parameter: int = SAMPLES_PER_PARAMETER,
     rms_floor: float = RMS_FLOOR,
+    episodes: Any = None,
 ) -> IdentifiedModel:
-    """Fit x' = A x + B u (+ c) to ZOH streams; AftcError if the data cannot support it."""
+    """Fit x' = A x + B u (+ c) to ZOH streams; AftcError if the data cannot support it.
+
+    ``episodes`` (one index per frame): transitions between two episodes are not fitted.
+    """
     if method not in METHODS:
         raise AftcError(f"method = {method!r} unknown: use one of {METHODS}")
     X, U, dt = _check_streams(X, U, dt)
@@ -389,14 +418,15 @@ def identify(
     sn = _names(state_names, n, PAPER_STATE_NAMES, "x", "state_names")
     un = _names(input_names, m, PAPER_INPUT_NAMES, "u", "input_names")
     unit_map = _units(sn + un, units)
-    reg = _regressor(X, U, method, affine, sn, un)
+    keep = same_episode(X.shape[0], episodes)
+    reg = _regressor(X, U, method, affine, sn, un, keep)
     centre, scale, spread = _scaling(reg)
     limits = (float(max_condition), int(samples_per_parameter), float(rms_floor))
     rank, cond = _excitation_check(reg, centre, scale, spread, limits)
     theta = _solve(reg, centre, scale)
     build = _log_model if method == "discrete-log" else _integral_model
     A, B, c = build(theta, n, m, dt, affine)
-    rms, norm, r2 = _fit_stats(X, U, A, B, c, dt)
+    rms, norm, r2 = _fit_stats(X, U, A, B, c, dt, keep)
     return IdentifiedModel(
         A=_frozen(A),
         B=_frozen(B),

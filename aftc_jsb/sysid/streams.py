@@ -44,6 +44,7 @@ from aftc_jsb.progress import progress
 from aftc_jsb.validate import matrix, positive
 
 STREAMS_FILE = "streams.parquet"
+EPISODE_COLUMN = "episode"  # index of the flight a frame belongs to (absent: one flight)
 JSBSIM_INPUT_DELAY_FRAMES = 1  # a position computed in run() k is integrated in run() k+1
 SIDECAR_FILE = "streams.json"
 PARQUET_RECORD = "parquet"  # sidecar key: {"sha256", "size"} of streams.parquet
@@ -102,6 +103,12 @@ class Streams:
             )
         return info
 
+    def episodes(self) -> np.ndarray:
+        """Episode index per frame (all 0 for a single-flight stream without the column)."""
+        if EPISODE_COLUMN in self.frame.columns:
+            return self.frame[EPISODE_COLUMN].to_numpy(dtype=np.int64)
+        return np.zeros(len(self.frame), dtype=np.int64)
+
     @property
     def has_reference(self) -> bool:
         """Whether an unexcited twin flight was logged alongside."""
@@ -127,8 +134,27 @@ class Streams:
             X = X - self.frame[[f"xref_{s}" for s in STATE_NAMES]].to_numpy(dtype=float)
             U = U - self.frame[[f"uref_{s}" for s in names]].to_numpy(dtype=float)
         if input_delay_frames:
-            U = np.vstack([np.zeros((input_delay_frames, U.shape[1])), U[:-input_delay_frames]])
+            U = delay_per_episode(U, self.episodes(), input_delay_frames)
         return t, X, U
+
+
+def delay_per_episode(U: np.ndarray, episode: np.ndarray, frames: int) -> np.ndarray:
+    """U shifted ``frames`` later inside each episode (zeros at each episode's start)."""
+    out = np.zeros_like(U)
+    for lo, hi in episode_bounds(episode):
+        if hi - lo > frames:
+            out[lo + frames : hi] = U[lo : hi - frames]
+    return out
+
+
+def episode_bounds(episode: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) frame ranges of the consecutive runs of equal episode index."""
+    episode = np.asarray(episode)
+    if episode.size == 0:
+        return []
+    cuts = np.flatnonzero(np.diff(episode) != 0) + 1
+    edges = [0, *cuts.tolist(), int(episode.size)]
+    return list(zip(edges[:-1], edges[1:], strict=True))
 
 
 def collect(
@@ -424,6 +450,10 @@ def _check_frame(frame: pd.DataFrame, meta: dict[str, Any], parquet: Path) -> No
         want += [f"xref_{s}" for s in meta["state_names"]]
         want += [f"uref_{s}" for s in meta["input_names"]]
     missing = [c for c in want if c not in frame.columns]
+    if EPISODE_COLUMN in frame.columns:
+        ep = frame[EPISODE_COLUMN].to_numpy()
+        if not np.issubdtype(ep.dtype, np.integer) or np.any(np.diff(ep) < 0):
+            raise AftcError(f"streams {parquet}: column episode must be non-decreasing integers")
     if missing:
         raise AftcError(f"streams {parquet} lack column(s) {', '.join(missing)}")
     if "n_frames" in meta and meta["n_frames"] != len(frame):
