@@ -90,6 +90,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
         seed=args.seed,
         dt=args.dt,
         episode_s=args.episode_s,
+        structured=args.structured,
     )
     _print_identification(res)
     return 0
@@ -418,6 +419,12 @@ def build_parser() -> argparse.ArgumentParser:
         "(alone: 10 s, about 150 ft of descent on cvf; default: one flight)",
     )
     p.add_argument("--seed", type=int, default=0, help="excitation seed (episode i: seed + i)")
+    p.add_argument(
+        "--structured",
+        action="store_true",
+        help="write the structured fit (dtheta' = dq and the glide-path dh' imposed) as the "
+        "identified model (it is reported in identification.json either way)",
+    )
     p.add_argument("--out", required=True, help="output folder (a model bundle)")
     p.set_defaults(func=cmd_identify)
 

@@ -22,7 +22,7 @@ from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import LearnResult, build_learning_data, learn, model_based_gain
 from aftc_jsb.learning import bundle as bnd
 from aftc_jsb.learning import manifest as mf
-from aftc_jsb.plant.coords import STATE_NAMES
+from aftc_jsb.plant.coords import STATE_NAMES, paper_coordinates
 from aftc_jsb.plant.linear_plant import discretize, simulate
 from aftc_jsb.plant.linearize import LinearModel, jacobian
 from aftc_jsb.plant.sim import DEFAULT_DT
@@ -33,6 +33,7 @@ from aftc_jsb.sysid.identify import IdentifiedModel, compare_eigenvalues, identi
 from aftc_jsb.sysid.streams import PARQUET_RECORD, Streams, check_length, collect
 from aftc_jsb.sysid.streams import load as load_streams
 from aftc_jsb.sysid.streams import save as save_streams
+from aftc_jsb.sysid.structured import StructuredFit, identify_structured, kinematic_rows
 
 # Behaviour policy during data collection: a mild LQR on the Jacobian keeps the near-zero
 # height mode and the phugoid bounded; off-policy learning allows any behaviour policy.
@@ -63,6 +64,7 @@ class IdentifyResult:
     eigen_comparison: dict[str, Any]
     streams: Streams
     gains: tuple[Path, ...] = ()  # the K_t files learned into the bundle (``gains=``)
+    structured_fit: StructuredFit | None = None  # kinematic rows imposed (always reported)
 
 
 def behaviour_gain(model: LinearModel) -> np.ndarray:
@@ -84,13 +86,15 @@ def trim_and_identify(
     dt: float = DEFAULT_DT,
     gains: Sequence[tuple[np.ndarray, Sequence[np.ndarray]]] = (),
     episode_s: float | None = None,
+    structured: bool = False,
 ) -> IdentifyResult:
     """Trim at frame time ``dt``, linearise, excite and log, identify, learn K_t for each
     ``(Q, [R, ...])`` of ``gains``: a new bundle, built beside ``out`` and swapped in whole.
 
     ``episode_s`` cuts the ``duration_s`` of data into episodes of that length, each from the
     restored trim point (None: one flight). A flight that would reach the ground is refused
-    before flying.
+    before flying. ``structured`` writes the structured fit (dtheta' = dq and the glide-path
+    dh' imposed) as the identified model; it is reported in identification.json either way.
 
     When collection stops early the bundle is left as it was and the streams are kept in
     ``<out>.stopped/streams`` (for ``learn --allow-partial``).
@@ -99,7 +103,9 @@ def trim_and_identify(
     check_length(duration_s, dt)  # before any work: a one-line refusal, no allocation
     with mf.staged(out) as stage:
         condition = (speed_kt, gamma_deg, altitude_ft)
-        res = _identify_into(stage, out, aircraft, condition, (duration_s, episode_s), seed, dt)
+        res = _identify_into(
+            stage, out, aircraft, condition, (duration_s, episode_s), seed, dt, structured
+        )
         mf.write_manifest(stage)
         learned = [p for Q, Rs in gains for p in learn_bundle_gains(stage, Q, list(Rs))]
     return dataclasses.replace(
@@ -121,6 +127,7 @@ def _identify_into(
     durations: tuple[float, float | None],
     seed: int,
     dt: float,
+    structured: bool = False,
 ) -> IdentifyResult:
     """Trim, linearise, excite and log, identify; write everything into ``out``."""
     point = trim(aircraft, *condition, dt=dt)
@@ -134,16 +141,9 @@ def _identify_into(
         )
     point.save_json(out / bnd.TRIM_FILE)
     save_streams(streams, out / bnd.STREAMS_DIR)
-    _, X, U = streams.arrays()
-    fit = identify(
-        X,
-        U,
-        point.dt,
-        state_names=STATE_NAMES,
-        input_names=jac.input_names,
-        units=jac.units,
-        episodes=streams.episodes(),
-    )
+    fit, sfit = fit_streams(point, jac, streams)
+    if structured:
+        fit = sfit.model
     ident = identified_model(fit, point, streams)
     jac.save_json(out / bnd.JACOBIAN_FILE)
     ident.save_json(out / bnd.IDENTIFIED_FILE)
@@ -152,10 +152,23 @@ def _identify_into(
     )
     comparison = compare_eigenvalues(jac.a, ident.a)
     write_json_atomic(
-        out / "identification.json", _identification_report(jac, ident, fit, comparison)
+        out / "identification.json",
+        {**_identification_report(jac, ident, fit, comparison), "structured": sfit.report()},
     )
     _identification_figure(point, jac, ident, out / "identification.png")
-    return IdentifyResult(out, point, jac, ident, fit, comparison, streams)
+    return IdentifyResult(out, point, jac, ident, fit, comparison, streams, structured_fit=sfit)
+
+
+def fit_streams(
+    point: TrimPoint, jac: LinearModel, streams: Streams
+) -> tuple[IdentifiedModel, StructuredFit]:
+    """The unstructured fit and the structured one (kinematic rows imposed), per episode."""
+    _, X, U = streams.arrays()
+    names = {"state_names": STATE_NAMES, "input_names": jac.input_names, "units": jac.units}
+    episodes = streams.episodes()
+    fit = identify(X, U, point.dt, episodes=episodes, **names)
+    rows = kinematic_rows(paper_coordinates(point).vt0_mps, point.gamma_deg, m=len(U[0]))
+    return fit, identify_structured(X, U, point.dt, rows, episodes=episodes, **names)
 
 
 def collect_streams(

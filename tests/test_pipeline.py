@@ -190,3 +190,34 @@ def test_pipeline_gains_record_the_streams_they_came_from(identified) -> None:  
     assert bundle.manifest["files"][f"gains/{path.name}"]["derived_from"] == {
         "streams/streams.parquet": bundle.streams_sha256
     }
+
+
+def test_episodic_structured_identify_cli_imposes_the_kinematics(tmp_path) -> None:  # noqa: ANN001
+    from aftc_jsb.sysid.streams import load
+
+    cmd = [sys.executable, "-m", "aftc_jsb.cli", "identify", "--duration", "40"]
+    cmd += ["--episode-s", "--structured", "--out", str(tmp_path)]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    model = json.loads((tmp_path / "linear_model_identified.json").read_text())
+    jac = json.loads((tmp_path / "linear_model_jacobian.json").read_text())
+    A, B = np.array(model["A"]), np.array(model["B"])
+    assert list(A[3]) == [0.0, 0.0, 1.0, 0.0, 0.0] and not B[3:].any()
+    assert A[4, 0] == 0.0 and A[4, 1] == -A[4, 3]
+    assert abs(A[4, 3] - jac["A"][4][3]) < 1e-3 * abs(A[4, 3])
+    report = json.loads((tmp_path / "identification.json").read_text())["structured"]
+    assert report["imposed_rows"] == ["dtheta", "dh"] and "B[dq,de]" in report["parameters_95ci"]
+    streams = load(tmp_path / "streams")
+    assert streams.episodes().max() == 3 and streams.metadata["episodes"]["seeds"] == [0, 1, 2, 3]
+    Q, R = 10 * np.eye(5), np.eye(3)
+    result = learn_gain(tmp_path / "streams", Q, R)
+    assert relative_gain_error(result.K, model_gain_for(tmp_path / "streams", Q, R)) < 0.10
+
+
+def test_identification_reports_the_structured_fit(identified) -> None:  # noqa: ANN001
+    report = json.loads((identified.directory / "identification.json").read_text())
+    structured = report["structured"]
+    assert set(structured["residual_rms"]) == {"dv", "dalpha", "dq", "dtheta", "dh"}
+    assert structured["condition_number"] > 1.0
+    assert all(v > 0 for v in structured["input_energy"].values())
+    assert identified.structured_fit.model.B[3, 0] == 0.0
