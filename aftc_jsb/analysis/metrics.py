@@ -14,6 +14,7 @@ from aftc_jsb.plant.coords import STATE_NAMES, STATE_UNITS
 # Settling band per state: max(2 % of the run's peak, this floor) in paper units.
 SETTLE_FLOOR: dict[str, float] = {"dv": 0.05, "dalpha": 0.05, "dq": 0.05, "dtheta": 0.05, "dh": 0.1}
 SETTLE_FRACTION = 0.02
+CHATTER_MIN_STEP = 1e-9  # |delta u| below this is no change of direction
 
 
 def _finite(v: float) -> float | None:
@@ -41,6 +42,18 @@ def settling_time(t: np.ndarray, x: np.ndarray, t0: float, band: float) -> float
         return 0.0
     last = outside[-1]
     return None if last == len(xs) - 1 else float(ts[last + 1] - t0)
+
+
+def chatter_reversals_per_s(u: np.ndarray, dt: float, min_step: float = CHATTER_MIN_STEP) -> float:
+    """Reversals per second of a command's direction (sign changes of its frame-to-frame step,
+    steps below ``min_step`` skipped), over the ``len(u) * dt`` seconds it covers; 0 with
+    fewer than two such steps. A command that flips every frame at rate 1/dt scores 1/dt."""
+    du = np.diff(np.asarray(u, dtype=float))
+    du = du[np.isfinite(du) & (np.abs(du) > min_step)]
+    if du.size < 2:
+        return 0.0
+    reversals = np.count_nonzero(np.sign(du[1:]) != np.sign(du[:-1]))
+    return float(reversals / max(len(u) * dt, dt))
 
 
 def plant_summary(

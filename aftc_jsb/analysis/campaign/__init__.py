@@ -16,6 +16,8 @@ A campaign spec is a TOML file::
     [grid]                       # full factorial, last key varying fastest
     "faults[0].rho" = [0.25, 0.5, 0.75]
     "faults[0].onset_s" = [5.0, 15.0]
+    "law.gamma" = { logspace = [1e-3, 1.0, 7] }   # also linspace = [lo, hi, n]
+    "law.r4=r5" = { paths = ["law.r4", "law.r5"], logspace = [1e-4, 20.0, 9] }  # tied
 
     [random]                     # n samples, each crossed with every grid point
     n = 8
@@ -27,6 +29,13 @@ A campaign spec is a TOML file::
     metric = "6dof.dh.rms_after_fault"
     x = "faults[0].rho"
     y = "faults[0].onset_s"
+    maps = ["termination", "dh.rms_after_fault", "region"]   # or true: map_<plant>.png
+
+A grid entry is a list of values, a generator table (``logspace``: ``n`` log-evenly spaced
+values from ``lo`` to ``hi``, both included; ``linspace``: evenly), or a *tied* table whose
+``paths`` all take the same value in every run (``values`` or a generator); its key names the
+parameter (the table's column, ``plot.x``/``plot.y``), and ``CampaignSpec.tied`` lists its paths.
+``plot.maps`` draws :mod:`.heatmap` figures over ``plot.x`` x ``plot.y`` (two grid parameters).
 
 Key paths address the scenario's TOML: table keys joined by dots, list items by ``[i]``. Grid and
 random paths must exist in the base scenario (after the overrides) and keep the kind of value
@@ -51,7 +60,8 @@ by run id; only ``wall_s`` varies between identical campaigns), ``campaign.png``
 
 Modules: :mod:`.spec` (the spec language and expansion), :mod:`.keypaths` (key paths into a
 scenario), :mod:`.backends` (worker, process pool, Dask), :mod:`.table` (the summary table),
-:mod:`.plots` (``campaign.png``), :mod:`.run` (:func:`run_campaign`).
+:mod:`.plots` (``campaign.png``), :mod:`.heatmap` (``map_<plant>.png``: heat maps per plant and
+the stable/adaptive/smooth region), :mod:`.run` (:func:`run_campaign`).
 """
 
 from aftc_jsb.analysis.campaign.backends import (
@@ -59,6 +69,13 @@ from aftc_jsb.analysis.campaign.backends import (
     execute_run,
     limit_blas_threads,
     warm_up,
+)
+from aftc_jsb.analysis.campaign.heatmap import (
+    RegionCriteria,
+    classify,
+    draw_map,
+    plot_maps,
+    region_summary,
 )
 from aftc_jsb.analysis.campaign.keypaths import format_key_path, parse_key_path
 from aftc_jsb.analysis.campaign.plots import default_metric, plot_campaign
@@ -84,12 +101,15 @@ __all__ = [
     "CampaignSpec",
     "Distribution",
     "PlotSettings",
+    "RegionCriteria",
     "RunProgress",
     "RunSpec",
     "build_table",
+    "classify",
     "comparable",
     "default_metric",
     "default_start_method",
+    "draw_map",
     "execute_run",
     "expand",
     "flatten_summary",
@@ -100,6 +120,8 @@ __all__ = [
     "parse_key_path",
     "parse_spec",
     "plot_campaign",
+    "plot_maps",
+    "region_summary",
     "run_campaign",
     "sample_random",
     "warm_up",

@@ -44,12 +44,21 @@ def default_metric(spec: CampaignSpec) -> str:
 
 _STATE_UNITS = dict(zip(STATE_NAMES, STATE_UNITS, strict=True))
 _SUFFIX_UNITS = {"_s": "s", "_kt": "kt", "_ft": "ft", "_deg": "deg", "_m": "m", "_hz": "Hz"}
-_NAMED_UNITS = {"rho": "-", "turbulence_severity": "level", "seed": "-"}
+_NAMED_UNITS = {
+    "rho": "-",
+    "turbulence_severity": "level",
+    "seed": "-",
+    "r4": "1/s",  # the estimates' rates (eqs. 30-31): r gamma is a rate
+    "r5": "1/s",
+    "r4=r5": "1/s",
+    "gamma": "-",
+}
 _STATE_METRIC_UNITS = {"settling_time_after_fault_s": "s"}
 _INPUT_METRIC_UNITS = {
     "effort_integral_u2": "{u}^2 s",
     "saturated_fraction": "fraction of frames",
     "total_variation_per_s": "{u}/s",
+    "chatter_reversals_per_s": "reversals/s",
 }
 
 

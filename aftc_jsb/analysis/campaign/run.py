@@ -19,6 +19,7 @@ from aftc_jsb.analysis.campaign.backends import (
     run_dask,
     run_pool,
 )
+from aftc_jsb.analysis.campaign.heatmap import map_files, plot_maps
 from aftc_jsb.analysis.campaign.plots import plot_campaign
 from aftc_jsb.analysis.campaign.spec import CampaignSpec, RunSpec, expand, load_spec
 from aftc_jsb.analysis.campaign.table import build_table
@@ -106,7 +107,8 @@ def run_campaign(
     timeout = spec.run_timeout_s if run_timeout_s is None else run_timeout_s
     if not (isinstance(timeout, int | float) and timeout > 0 and timeout < float("inf")):
         raise AftcError(f"run_timeout_s must be a number of seconds > 0, got {timeout!r}")
-    out = prepare_output_dir(out_dir, files=OUTPUT_FILES, what="campaign folder")
+    files = (*OUTPUT_FILES, *map_files(spec))
+    out = prepare_output_dir(out_dir, files=files, what="campaign folder")
     if save_logs:
         prepare_output_dir(out / "runs", what="campaign folder")
     runs = expand(spec)
@@ -160,6 +162,8 @@ def _write_outputs(
         if plot:
             t2 = time.perf_counter()
             plot_campaign(df, spec, out / "campaign.png")
+            if spec.plot.maps:
+                plot_maps(df, spec, out)
             timing["plot_s"] = time.perf_counter() - t2
     except OSError as exc:
         raise AftcError(f"cannot write the campaign outputs in {out}: {one_line(exc)}") from None

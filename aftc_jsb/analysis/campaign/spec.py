@@ -43,8 +43,10 @@ SPEC_KEYS = (
     "random",
     "plot",
 )
-PLOT_KEYS = ("metric", "x", "y")
+PLOT_KEYS = ("metric", "x", "y", "maps")
+MAP_SPECIAL_PANELS = ("termination", "region")  # map panels that are not metric columns
 DISTRIBUTIONS = ("uniform", "normal", "integers", "choice")
+GENERATORS = ("logspace", "linspace")  # grid values from [lo, hi, n]
 MAX_RUNS = 100_000
 DEFAULT_RUN_TIMEOUT_S = 600.0  # wall-clock limit per run (a 60 s run takes about 1 s)
 
@@ -77,6 +79,7 @@ class PlotSettings:
     metric: str | None = None
     x: str | None = None
     y: str | None = None
+    maps: tuple[str, ...] = ()  # heat-map panels per plant (map_<plant>.png; heatmap.py)
 
 
 @dataclass(frozen=True)
@@ -95,7 +98,7 @@ class CampaignSpec:
     random: dict[str, Distribution]
     n_random: int
     plot: PlotSettings = field(default_factory=PlotSettings)
-    steps: dict[str, Steps] = field(default_factory=dict)
+    steps: dict[str, tuple[Steps, ...]] = field(default_factory=dict)  # key paths per parameter
     run_timeout_s: float = DEFAULT_RUN_TIMEOUT_S
 
     @property
@@ -107,6 +110,15 @@ class CampaignSpec:
     def parameters(self) -> list[str]:
         """Every varied key path: grid first, then random, in spec order."""
         return [*self.grid, *self.random]
+
+    @property
+    def tied(self) -> dict[str, list[str]]:
+        """Grid parameters that set several key paths to one value: name -> key paths."""
+        return {
+            k: [format_key_path(p) for p in paths]
+            for k, paths in self.steps.items()
+            if len(paths) > 1 or format_key_path(paths[0]) != k
+        }
 
     @property
     def size(self) -> int:
@@ -137,6 +149,7 @@ class CampaignSpec:
             "duration_s": self.duration_s,
             "run_timeout_s": self.run_timeout_s,
             "grid": self.grid,
+            "tied": self.tied,
             "random": {k: {d.kind: list(d.args)} for k, d in self.random.items()},
             "n_random": self.n_random if self.random else 0,
             "plot": self.plot.__dict__,
@@ -181,7 +194,7 @@ def parse_spec(raw: dict[str, Any], source: str | Path | None = None) -> Campaig
         base_raw["duration_s"] = duration
     _apply_overrides(base_raw, _table(raw, "overrides", fail), fail)
 
-    steps: dict[str, Steps] = {}
+    steps: dict[str, tuple[Steps, ...]] = {}
     grid = _parse_grid(_table(raw, "grid", fail), base_raw, steps, fail)
     random_raw = _table(raw, "random", fail)
     n_random, random = _parse_random(random_raw, base_raw, steps, fail) if random_raw else (0, {})
@@ -337,30 +350,89 @@ def _parameter_steps(key: str, label: str, base: dict[str, Any], fail: Fail) -> 
 
 
 def _parse_grid(
-    grid: dict[str, Any], base: dict[str, Any], steps: dict[str, Steps], fail: Fail
+    grid: dict[str, Any], base: dict[str, Any], steps: dict[str, tuple[Steps, ...]], fail: Fail
 ) -> dict[str, list[Any]]:
+    """The grid's values per parameter; ``steps`` gets each parameter's key path(s)."""
     out: dict[str, list[Any]] = {}
-    for key, values in grid.items():
+    for key, entry in grid.items():
         label = f'grid."{key}"'
-        if isinstance(values, dict):
-            raise fail(
-                label,
-                "expected a list of values, got a table (quote key paths with dots: "
-                '"faults[0].rho" = [...])',
-            )
+        paths, values = _grid_entry(key, entry, label, fail)
+        found = []
+        for text in paths:
+            where = label if len(paths) == 1 else f"{label}.paths: {text!r}"
+            path, old = _parameter_steps(text, where, base, fail)
+            for v in values:
+                if not compatible(path, old, v):
+                    raise fail(where, f"expected {value_kind(old)} values like the base, got {v!r}")
+            found.append(path)
+        steps[key] = tuple(found)
+        out[key] = values
+    return out
+
+
+def _grid_entry(key: str, entry: Any, label: str, fail: Fail) -> tuple[list[str], list[Any]]:
+    """(key paths, values) of one grid entry: a list of values, a generator table
+    ``{logspace|linspace = [lo, hi, n]}``, or a tied table ``{paths = [...], values = [...]}``
+    (or ``paths`` with a generator) that sets every path to the same value."""
+    if isinstance(entry, list):
+        if not entry:
+            raise fail(label, f"expected a non-empty list of values, got {entry!r}")
+        return [key], copy.deepcopy(entry)
+    if not isinstance(entry, dict):
+        raise fail(label, f"expected a non-empty list of values, got {entry!r}")
+    if "paths" not in entry and not set(entry) & set(GENERATORS):
+        raise fail(
+            label,
+            "expected a list of values, got a table (quote key paths with dots: "
+            '"faults[0].rho" = [...]; a table holds paths = [...] and values = [...], or '
+            f"one of {', '.join(GENERATORS)} = [lo, hi, n])",
+        )
+    check_keys(label, entry, ("paths", "values", *GENERATORS))
+    paths = entry.get("paths", [key])
+    if "paths" in entry and (
+        not isinstance(paths, list)
+        or not paths
+        or not all(isinstance(p, str) for p in paths)
+        or len(set(paths)) != len(paths)
+    ):
+        raise fail(f"{label}.paths", f"expected a list of distinct key paths, got {paths!r}")
+    given = [k for k in ("values", *GENERATORS) if k in entry]
+    if len(given) != 1:
+        raise fail(label, f"expected one of values, {', '.join(GENERATORS)}; got {given or 'none'}")
+    if given[0] == "values":
+        values = entry["values"]
         if not isinstance(values, list) or not values:
-            raise fail(label, f"expected a non-empty list of values, got {values!r}")
-        path, old = _parameter_steps(key, label, base, fail)
-        for v in values:
-            if not compatible(path, old, v):
-                raise fail(label, f"expected {value_kind(old)} values like the base, got {v!r}")
-        steps[key] = path
-        out[key] = copy.deepcopy(values)
+            raise fail(f"{label}.values", f"expected a non-empty list, got {values!r}")
+        return paths, copy.deepcopy(values)
+    return paths, _generated(given[0], entry[given[0]], f"{label}.{given[0]}", fail)
+
+
+def _generated(kind: str, args: Any, where: str, fail: Fail) -> list[float]:
+    """``n`` values from ``lo`` to ``hi`` (both included), evenly or log-evenly spaced."""
+    ok = (
+        isinstance(args, list)
+        and len(args) == 3
+        and _passes(finite, where, args[:2])
+        and _passes(integer, where, args[2:])
+        and args[2] >= 1
+    )
+    if not ok:
+        expected = "[lo, hi, n] (two finite numbers, an integer n >= 1)"
+        raise fail(where, f"expected {expected}, got {args!r}")
+    lo, hi, n = float(args[0]), float(args[1]), int(args[2])
+    if kind == "logspace":
+        if lo <= 0 or hi <= 0:
+            raise fail(where, f"expected lo > 0 and hi > 0, got {args!r}")
+        values = np.geomspace(lo, hi, n) if n > 1 else np.array([lo])
+    else:
+        values = np.linspace(lo, hi, n)
+    out = [float(v) for v in values]
+    out[0], out[-1] = lo, (hi if n > 1 else lo)  # exact ends
     return out
 
 
 def _parse_random(
-    table: dict[str, Any], base: dict[str, Any], steps: dict[str, Steps], fail: Fail
+    table: dict[str, Any], base: dict[str, Any], steps: dict[str, tuple[Steps, ...]], fail: Fail
 ) -> tuple[int, dict[str, Distribution]]:
     if table.get("n") is None:
         raise fail("random.n", "missing (the number of samples)")
@@ -378,7 +450,7 @@ def _parse_random(
         for v in probes:
             if not compatible(path, old, v):
                 raise fail(label, f"draws {value_kind(v)} values, the base has a {value_kind(old)}")
-        steps[key] = path
+        steps[key] = (path,)
         out[key] = dist
     if not out:
         raise fail(
@@ -414,18 +486,19 @@ def _distribution(value: Any, label: str, fail: Fail) -> Distribution:
     return Distribution(kind, (lo, hi))
 
 
-def _check_overlaps(steps: dict[str, Steps], fail: Fail) -> None:
-    items = list(steps.items())
+def _check_overlaps(steps: dict[str, tuple[Steps, ...]], fail: Fail) -> None:
+    items = [(k, path) for k, paths in steps.items() for path in paths]
     for i, (ka, a) in enumerate(items):
         for kb, b in items[i + 1 :]:
             short, long_ = (a, b) if len(a) <= len(b) else (b, a)
             if long_[: len(short)] == short:
-                raise fail(f'"{kb}"', f'overlaps parameter "{ka}" (set the same value twice)')
+                what = f'"{format_key_path(b)}" of "{kb}"' if kb == ka else f'"{kb}"'
+                raise fail(what, f'overlaps parameter "{ka}" (set the same value twice)')
 
 
 def _parse_plot(table: dict[str, Any], spec: CampaignSpec, where: str, fail: Fail) -> PlotSettings:
     check_keys(f"{where}: plot", table, PLOT_KEYS)
-    for key in PLOT_KEYS:
+    for key in ("metric", "x", "y"):
         if key in table and not isinstance(table[key], str):
             raise fail(f"plot.{key}", f"expected a string, got {table[key]!r}")
     for key in ("x", "y"):
@@ -442,7 +515,31 @@ def _parse_plot(table: dict[str, Any], spec: CampaignSpec, where: str, fail: Fai
         if metric not in allowed:
             example = f"{spec.plants[0]}.final_norm, {spec.plants[0]}.dh.rms_after_fault"
             raise fail("plot.metric", f"unknown metric {metric!r} (e.g. {example})")
-    return PlotSettings(metric=metric, x=table.get("x"), y=table.get("y"))
+    maps = _parse_maps(table, spec, fail)
+    return PlotSettings(metric=metric, x=table.get("x"), y=table.get("y"), maps=maps)
+
+
+def _parse_maps(table: dict[str, Any], spec: CampaignSpec, fail: Fail) -> tuple[str, ...]:
+    """``plot.maps``: heat-map panels, ``termination``, ``region`` or per-plant metrics
+    without the plant (``dh.rms_after_fault``); ``true`` for the default panels."""
+    from aftc_jsb.analysis.campaign.heatmap import DEFAULT_PANELS
+
+    maps = table.get("maps", [])
+    if maps is True:
+        maps = list(DEFAULT_PANELS)
+    if maps is False:
+        maps = []
+    if not isinstance(maps, list) or not all(isinstance(m, str) for m in maps):
+        raise fail("plot.maps", f"expected true or a list of panel names, got {maps!r}")
+    if maps and len([k for k in spec.grid]) < 2:
+        raise fail("plot.maps", "a heat map needs two [grid] parameters")
+    columns = set(metric_columns(spec.plants, spec.input_names()))
+    for panel in maps:
+        known = panel in MAP_SPECIAL_PANELS or all(f"{p}.{panel}" in columns for p in spec.plants)
+        if not known:
+            example = "termination, region, dh.rms_after_fault, de.chatter_reversals_per_s"
+            raise fail("plot.maps", f"unknown panel {panel!r} (e.g. {example})")
+    return tuple(maps)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -472,7 +569,8 @@ def expand(spec: CampaignSpec) -> list[RunSpec]:
         params = {**dict(zip(spec.grid, point, strict=True)), **sample}
         raw = copy.deepcopy(spec.base_raw)
         for key, value in params.items():
-            assign(raw, spec.steps[key], copy.deepcopy(value))
+            for path in spec.steps[key]:
+                assign(raw, path, copy.deepcopy(value))
         raw["name"] = f"{spec.name}.{run_id}"
         runs.append(RunSpec(run_id, params, raw))
     return runs

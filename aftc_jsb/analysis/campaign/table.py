@@ -28,6 +28,7 @@ INPUT_METRICS = (
     "effort_integral_u2",
     "saturated_fraction",
     "total_variation_per_s",
+    "chatter_reversals_per_s",
 )
 ESTIMATE_METRICS = ("min", "max", "final")
 ESTIMATES = ("k4_hat", "k5_hat")
@@ -60,7 +61,7 @@ def flatten_summary(summary: dict[str, Any]) -> dict[str, Any]:
                 row[f"{p}.{name}.{k}"] = s["states"][name][k]
         for name, d in s["inputs"].items():
             for k in INPUT_METRICS:
-                row[f"{p}.{name}.{k}"] = d[k]
+                row[f"{p}.{name}.{k}"] = d.get(k)  # chatter: added by the campaign worker
         for e in ESTIMATES:
             for k in ESTIMATE_METRICS:
                 row[f"{p}.{e}.{k}"] = s[e][k]
