@@ -21,7 +21,7 @@ from aftc_jsb.analysis.ladder.bound import (
     gain_bound,
     min_surviving_rate,
 )
-from aftc_jsb.analysis.metrics import plant_summary
+from aftc_jsb.analysis.metrics import chatter_reversals_per_s, plant_summary
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.outputs import RunResult, fault_onset, json_safe
 from aftc_jsb.loop.rungs import CONTINUOUS, LINEAR_RUNGS, SAMPLED, SIX_DOF, check_rate
@@ -33,7 +33,6 @@ from aftc_jsb.progress import progress
 from aftc_jsb.scenario.parse import Scenario
 
 DEFAULT_RATES = (120.0, 240.0, 480.0, 960.0)
-CHATTER_MIN_STEP = 1e-9  # |delta u| below this is no reversal
 
 
 @dataclass
@@ -190,14 +189,10 @@ def _rate_demands(log: Any, p: str, names: tuple[str, ...], acts: tuple[Actuator
 
 def _chatter(log: Any, p: str, names: tuple[str, ...], alive: np.ndarray, dt: float) -> float:
     """Reversals per second of the commanded input's direction (the worst input)."""
-    worst = 0.0
-    for name in names:
-        du = np.diff(log[f"{p}.ucmd_{name}"].to_numpy()[alive])
-        du = du[np.isfinite(du) & (np.abs(du) > CHATTER_MIN_STEP)]
-        if du.size > 1:
-            reversals = np.count_nonzero(np.sign(du[1:]) != np.sign(du[:-1]))
-            worst = max(worst, reversals / max(alive.sum() * dt, dt))
-    return worst
+    return max(
+        (chatter_reversals_per_s(log[f"{p}.ucmd_{n}"].to_numpy()[alive], dt) for n in names),
+        default=0.0,
+    )
 
 
 def sampled_data_bounds(scenario: Scenario, bundle: ModelBundle,
