@@ -384,24 +384,8 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser with every subcommand."""
-    parser = argparse.ArgumentParser(prog="aftc-jsb", description=__doc__)
-    parser.add_argument("--version", action="version", version=f"aftc-jsb {__version__}")
-    common = argparse.ArgumentParser(add_help=False)
-    common.add_argument(
-        "--quiet", "-q", action="store_true", help="no progress bars (they show on a terminal only)"
-    )
-    sub = parser.add_subparsers(dest="command", required=True)
-
-    p = sub.add_parser(
-        "trim", parents=[common], help="trim on a glide slope and print the trim point as JSON"
-    )
-    _add_condition(p)
-    p.add_argument("--mode", default="full", choices=["full", "longitudinal"])
-    p.add_argument("--out", help="also write the trim point to this JSON file")
-    p.set_defaults(func=cmd_trim)
-
+def _add_identify_parser(sub: Any, common: argparse.ArgumentParser) -> None:
+    """The ``identify`` command: total duration, episodes, seed, structured fit, output."""
     p = sub.add_parser(
         "identify", parents=[common], help="trim, linearise, excite and log, identify A and B"
     )
@@ -427,6 +411,27 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", required=True, help="output folder (a model bundle)")
     p.set_defaults(func=cmd_identify)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every subcommand."""
+    parser = argparse.ArgumentParser(prog="aftc-jsb", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"aftc-jsb {__version__}")
+    common = argparse.ArgumentParser(add_help=False)
+    common.add_argument(
+        "--quiet", "-q", action="store_true", help="no progress bars (they show on a terminal only)"
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    p = sub.add_parser(
+        "trim", parents=[common], help="trim on a glide slope and print the trim point as JSON"
+    )
+    _add_condition(p)
+    p.add_argument("--mode", default="full", choices=["full", "longitudinal"])
+    p.add_argument("--out", help="also write the trim point to this JSON file")
+    p.set_defaults(func=cmd_trim)
+
+    _add_identify_parser(sub, common)
 
     p = sub.add_parser(
         "learn", parents=[common], help="learn K_t from logged streams (off-policy VI or PI)"

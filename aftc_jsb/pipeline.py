@@ -185,6 +185,7 @@ def collect_streams(
     K_b = behaviour_gain(jac)
 
     def excitation(i: int) -> tuple[np.ndarray, dict[str, Any]]:
+        """Episode i's multisine (seed + i) and its description."""
         spec = approach_excitation(jac.input_names, flight_s, seed + i, point.dt)
         return generate(spec), {**spec.to_dict(), "behaviour": BEHAVIOUR_POLICY}
 

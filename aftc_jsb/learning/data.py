@@ -283,6 +283,19 @@ def _check_streams(
     return t, X, U, h
 
 
+def _frame_step(h: np.ndarray, window: str, quadrature: str) -> tuple[float, str, list[str]]:
+    """(dt, quadrature, notes): non-uniform frames refuse the smooth window, drop the correction."""
+    notes: list[str] = []
+    dt = float(np.median(h))
+    if np.abs(h - dt).max() > 1e-6 * dt:
+        if window == "smooth":
+            raise AftcError("window='smooth' needs uniform frames (t has varying steps)")
+        if quadrature == "corrected":
+            notes.append("frames not uniform: corrected quadrature replaced by trapezoid")
+            quadrature = "trapezoid"
+    return dt, quadrature, notes
+
+
 def _smooth_rows(
     X: np.ndarray,
     U: np.ndarray,
@@ -411,14 +424,7 @@ def build_learning_data(
         interval_frames, stride_frames = _smooth_defaults(t.size, interval_frames, stride_frames, p)
     L, a, b = _episode_windows(bounds, interval_frames, stride_frames, p)
     rank_rtol = positive("rank_rtol", rank_rtol)
-    notes: list[str] = []
-    dt = float(np.median(h))
-    if np.abs(h - dt).max() > 1e-6 * dt:
-        if window == "smooth":
-            raise AftcError("window='smooth' needs uniform frames (t has varying steps)")
-        if quadrature == "corrected":
-            notes.append("frames not uniform: corrected quadrature replaced by trapezoid")
-            quadrature = "trapezoid"
+    dt, quadrature, notes = _frame_step(h, window, quadrature)
     XX = outer(X)
     if window == "smooth":
         dxx, ixx, ixu, ix, iw = _smooth_rows(X, U, XX, dt, L, a, bounds, quadrature)

@@ -111,3 +111,41 @@ def test_short_episodes_make_a_low_condition_flyable() -> None:
     point = trim("cvf", 140.0, -3.5, 1000.0)
     streams = collect_streams(point, jacobian(point), 20.0, 10.0)
     assert streams.termination == "completed" and streams.episodes().max() == 1
+
+
+def test_multi_episode_exact_zoh_learns_k_to_1e_8() -> None:
+    from aftc_jsb.learning import learn, model_based_gain, relative_gain_error
+
+    A, B = approach_aircraft()
+    Xs, Us = [], []
+    for i in range(6):
+        E = multisine(2400, B.shape[1], DT, seed=i)
+        s = zoh_simulate(A, B, DT, E, x0=np.random.default_rng(i).normal(size=5))
+        Xs.append(s.X)
+        Us.append(s.U)
+    X, U, ep = np.vstack(Xs), np.vstack(Us), np.repeat(np.arange(6), 2400)
+    t = np.concatenate([np.arange(2400) * DT] * 6)
+    Q = 10 * np.eye(5)
+    data = build_learning_data(t, X, U, episodes=ep, interval_frames=60)
+    for R, tol in ((np.eye(3), 1e-8), (0.01 * np.eye(3), 1e-7)):
+        err = relative_gain_error(learn(data, Q, R).K, model_based_gain(A, B, Q, R)[0])
+        assert err < tol, (R[0, 0], err)
+    joined = build_learning_data(np.arange(t.size) * DT, X, U, interval_frames=60)
+    K_ref = model_based_gain(A, B, Q, np.eye(3))[0]
+    try:
+        err = relative_gain_error(learn(joined, Q, np.eye(3)).K, K_ref)
+    except AftcError:  # value iteration does not even converge on the joined data
+        err = np.inf
+    assert err > 1e-6  # intervals across the jumps between episodes spoil it
+
+
+def test_identify_cli_refuses_an_unflyable_condition_before_flying(tmp_path) -> None:  # noqa: ANN001
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "aftc_jsb.cli", "identify", "--aircraft", "F4N"]
+    cmd += ["--altitude-ft", "1500", "--duration", "120", "--out", str(tmp_path / "b")]
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    assert res.returncode != 0
+    assert "predicted ground contact) at t = " in res.stderr and "--episode-s" in res.stderr
+    assert "Traceback" not in res.stderr
