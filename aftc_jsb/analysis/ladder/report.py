@@ -113,11 +113,28 @@ def _paragraph(result: LadderResult, rung: str) -> str:
         else f"survived at {rates} Hz only"
     )  # fmt: skip
     worst = max(rows, key=lambda r: r["k5_hat_max"] or 0.0)
+    lyap = _lyapunov_sentence(rows)
     return (
         f"### {rung}\n\nAdds {STEP_ADDS[rung]}. The run {verdict}. Largest k5_hat "
         f"{_fmt(worst['k5_hat_max'])} and effective multiplier c {_fmt(worst['c_max_reached'])} "
-        f"(at {worst['rate_hz']:g} Hz); " + _claim(rows, _reference_k5(result)) + "\n"
+        f"(at {worst['rate_hz']:g} Hz); " + _claim(rows, _reference_k5(result)) + lyap + "\n"
     )
+
+
+def _lyapunov_sentence(rows: list[dict[str, Any]]) -> str:
+    """Where the proof's V (35) rose along these runs."""
+    parts = []
+    for r in rows:
+        ly = r.get("lyapunov")
+        if ly and ly["first_rise_s"] is not None:
+            parts.append(
+                f"{r['rate_hz']:g} Hz: rose on {ly['rising_fraction']:.0%} of the frames, "
+                f"first at {ly['first_rise_s']:.3g} s, by up to "
+                f"{ly['largest_relative_rise']:.3g} per frame"
+            )
+    if not parts:
+        return " The proof's V (35) never rose."
+    return " The proof's V (35) rose (" + "; ".join(parts) + ")."
 
 
 RUNAWAY_FACTOR = 100.0  # k5_hat this many times the continuous rung's: the estimates ran away

@@ -21,6 +21,7 @@ from aftc_jsb.analysis.ladder.bound import (
     gain_bound,
     min_surviving_rate,
 )
+from aftc_jsb.analysis.lyapunov import candidate_function
 from aftc_jsb.analysis.metrics import chatter_reversals_per_s, plant_summary
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.outputs import RunResult, fault_onset, json_safe
@@ -106,7 +107,25 @@ def ladder_runs(scenario: Scenario, rates: tuple[float, ...], bundle: ModelBundl
     return out
 
 
-def ladder_row(rr: RungRun, actuators: tuple[ActuatorModel, ...]) -> dict[str, Any]:
+def riccati_segments(
+    scenario: Scenario, bundle: ModelBundle
+) -> tuple[list[np.ndarray], list[float]]:
+    """P_t (19) of every (R, K_t) segment and the switch times, for V (35)."""
+    law = scenario.law
+    Q = np.array(law.Q)
+    first = bundle.gain(Q, np.array(law.R)).P
+    Ps, times = [first], []
+    for t_s, R in law.R_switches:
+        Ps.append(bundle.gain(Q, np.array(R)).P if law.relearn_on_switch else Ps[-1])
+        times.append(float(t_s))
+    return Ps, times
+
+
+def ladder_row(
+    rr: RungRun,
+    actuators: tuple[ActuatorModel, ...],
+    riccati: tuple[list[np.ndarray], list[float]] | None = None,
+) -> dict[str, Any]:
     """The row of one rung at one rate."""
     res, p, sc = rr.result, rr.plant, rr.result.scenario
     dt = float(res.info["dt"])
@@ -129,7 +148,18 @@ def ladder_row(rr: RungRun, actuators: tuple[ActuatorModel, ...]) -> dict[str, A
         "settling_time_after_fault_s": None if None in settle else max(settle),
         "chatter_reversals_per_s": _chatter(log, p, sc.input_names, alive, dt),
         "converged": summary["converged"],
+        "lyapunov": _lyapunov(rr, riccati),
     }
+
+
+def _lyapunov(rr: RungRun, riccati: tuple[list[np.ndarray], list[float]] | None) -> Any:
+    """V (35) along the run: how often and how much it rose (adaptive law only)."""
+    law = rr.result.scenario.law
+    if riccati is None or law.kind != "adaptive" or not len(rr.result.log):
+        return None
+    Ps, times = riccati
+    trace = candidate_function(rr.result.log, rr.plant, Ps, times, law.r4, law.r5)
+    return trace.to_dict()
 
 
 def _late_peaks(log: Any, p: str, alive: np.ndarray) -> dict[str, float | None]:
@@ -250,7 +280,8 @@ def run_ladder(
     sim = restore(point)
     actuators = read_actuators(sim, paper_coordinates(point, sim.profile).position_trim)
     runs = ladder_runs(scenario, rates, bundle)
-    rows = [ladder_row(rr, actuators) for rr in runs]
+    riccati = riccati_segments(scenario, bundle) if scenario.law.kind != "none" else None
+    rows = [ladder_row(rr, actuators, riccati) for rr in runs]
     bounds = sampled_data_bounds(scenario, bundle, rates)
     min_rate = min_surviving_rate(survives_sampled(scenario, bundle)) if find_min_rate else None
     return LadderResult(scenario, runs, rows, bounds, min_rate, actuators)
