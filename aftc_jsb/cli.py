@@ -268,10 +268,27 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
         print(f"== {sc.name}: {sc.description}")
         _, paths = run_and_save(sc, out / sc.name, plant=args.plant, bundle=bundle)
         _print_run(paths)
+    if not args.no_ladder:
+        _pipeline_ladder(scenarios[0], bundle, out / f"ladder-{scenarios[0].name}")
     return 0
 
 
 DEFAULT_PIPELINE_SCENARIOS = ("paper-fig", "paper-fig-slow")
+PIPELINE_LADDER_RATES = (120.0, 960.0)
+
+
+def _pipeline_ladder(scenario: Scenario, bundle: Any, out: Path) -> None:
+    """The first scenario on every rung of the realism ladder (the main job's headline)."""
+    from aftc_jsb.analysis.ladder import run_ladder, write_ladder
+
+    print(f"== realism ladder of {scenario.name} (rates {PIPELINE_LADDER_RATES})")
+    result = run_ladder(scenario, PIPELINE_LADDER_RATES, bundle)
+    paths = write_ladder(result, out)
+    _print_ladder_rows(result.rows)
+    rate = result.min_surviving_rate_hz
+    print(f"slowest surviving rate on the sampled rung: {rate:.0f} Hz" if rate else
+          "fails on the sampled rung even at 10 kHz")  # fmt: skip
+    print(f"wrote {paths['report']}")
 
 
 def bundle_files() -> tuple[str, ...]:
@@ -289,6 +306,8 @@ def _prepare_pipeline_outputs(out: Path, bundle_dir: Path, scenarios: Sequence[S
     prepare_output_dir(bundle_dir, files=bundle_files(), what="bundle folder")
     for sc in scenarios:
         prepare_output_dir(out / sc.name, files=RUN_FILES)
+    if scenarios:
+        prepare_output_dir(out / f"ladder-{scenarios[0].name}", what="ladder folder")
 
 
 def _weights(scenarios: Sequence[Scenario]) -> list[tuple[np.ndarray, list[np.ndarray]]]:
@@ -355,14 +374,23 @@ def cmd_ladder(args: argparse.Namespace) -> int:
     bundle = ModelBundle.open(args.models) if args.models else None
     result = run_ladder(scenario, tuple(rates), bundle, find_min_rate=not args.no_min_rate)
     paths = write_ladder(result, args.out)
-    for row in result.rows:
-        print(f"{row['rung']:24s} {row['rate_hz']:7g} Hz  {row['termination']}")
+    _print_ladder_rows(result.rows)
     rate = result.min_surviving_rate_hz
     if not args.no_min_rate:
         print(f"slowest surviving rate on the sampled rung: {rate:.0f} Hz" if rate else
               "fails on the sampled rung even at 10 kHz")  # fmt: skip
     print(f"report: {paths['report']}")
     return 0
+
+
+def _print_ladder_rows(rows: list[dict[str, Any]]) -> None:
+    """One line per rung and rate: termination, k5_hat max, late alpha amplitude."""
+    for row in rows:
+        k5 = row["k5_hat_max"]
+        late = row["max_abs_x_last_half"].get("dalpha")
+        extra = "" if k5 is None else f"; k5_hat max {k5:.3g}"
+        extra += "" if late is None else f"; max |dalpha| in the 2nd half {late:.3g} deg"
+        print(f"{row['rung']:24s} {row['rate_hz']:6g} Hz  {row['termination']}{extra}")
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
@@ -478,6 +506,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", default="out", help="output folder (default ./out)")
     p.add_argument("--bundle", help="where the model bundle goes (default OUT/bundle)")
     p.add_argument("--no-run", action="store_true", help="build the bundle only")
+    p.add_argument("--no-ladder", action="store_true", help="skip the realism ladder")
     p.set_defaults(func=cmd_pipeline)
 
     p = sub.add_parser(
