@@ -83,6 +83,7 @@ class ContinuousPlant:
         self._rho, self._sigma, self._ud = np.ones(m), np.zeros(m), np.zeros(m)
         self._dist, self._terms, self._u = np.zeros(m), np.zeros((3, m)), np.zeros(m)
         self._uc = np.zeros(m)
+        self._lo, self._hi = np.zeros(m), np.zeros(m)  # u_c's clip (position-limit faults)
         self.termination = "completed"
         if any(o.kind == "rate_limit" for o in overrides):
             self.termination = "not run: a rate-limit fault needs the actuator rungs"
@@ -103,7 +104,9 @@ class ContinuousPlant:
             c.kind, c.M_tab[seg], x, c.eps, k4, k5, g, self._terms, self._u, c.c_bar[seg]
         )
         self.scenario.faults.evaluate(t, self._rho, self._sigma, self._ud)
-        lo, hi = np.full(self.m, -np.inf), np.full(self.m, np.inf)
+        lo, hi = self._lo, self._hi
+        lo.fill(-np.inf)
+        hi.fill(np.inf)
         for o in c.overrides:
             if o.active(t):
                 if o.kind in ("float", "hardover"):

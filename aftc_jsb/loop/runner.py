@@ -35,6 +35,7 @@ from aftc_jsb.plant.actuators import read_actuators
 from aftc_jsb.plant.coords import N_STATES, paper_coordinates
 from aftc_jsb.plant.envelope import Envelope
 from aftc_jsb.plant.linearize import LinearModel
+from aftc_jsb.plant.sim import Simulation
 from aftc_jsb.plant.trim import TrimPoint, restore
 from aftc_jsb.scenario.parse import Scenario
 from aftc_jsb.validate import matrix
@@ -108,18 +109,20 @@ def guard_bounds(
     gains: LawInputs | None,
     rate_hz: float,
     point: TrimPoint,
+    sim: Simulation | None = None,
 ) -> tuple[float, ...] | None:
     """c_bar = margin x the sampled-data bound (rho = I) of every (R, K_t) segment at the
     frame rate, for the projection and boundary-layer guards; None without them. The bound
     is that of the loop ``law.guard_bound`` names: with the aircraft's actuator lags and
     JSBSim's one-frame delay (the 6-DOF's loop), or the ZOH-sampled model alone. A segment
-    with no stabilising multiplier at that rate is refused, naming it."""
+    with no stabilising multiplier at that rate is refused, naming it. ``sim``: a simulation
+    restored at ``point`` the caller already has (else one is restored here)."""
     law = scenario.law
     if gains is None or not any(g in law.guards for g in GUARDS_NEEDING_BOUND):
         return None
     lags = None
     if law.guard_bound == "actuators+delay":
-        sim = restore(point)
+        sim = sim or restore(point)
         acts = read_actuators(sim, paper_coordinates(point, sim.profile).position_trim)
         lags = np.array([a.lag_rad_s for a in acts])
     segments = [("before the first R switch", gains.R, gains.K_t)]
@@ -195,20 +198,33 @@ def prepare_loop(
         rate_hz=rate, linear_rung=rung, c_bar=gains.c_bar if gains else None,
     )  # fmt: skip
     loop.info = {
-        "bundle": str(bundle.directory),
-        "linear_model": model.method,
-        "gains": gains.gains_used if gains else [],
-        "dt": loop.dt,
-        "rate_hz": loop.rate_hz,
+        **_common_info(scenario, bundle, model, gains, loop.dt),
         "linear_rung": rung,
-        "guards": list(scenario.law.guards),
-        "guard_c_bar": list(gains.c_bar) if gains and gains.c_bar else None,
         "fault_injection": loop.injection_note(),
         "law": "external (Python)" if law else scenario.law.kind,
         "input_limits": _input_limits(scenario.input_names, loop.limits),
         "turbulence_seed_jsbsim": scenario.wind.seed_read_back(loop.six and loop.six.sim),
     }
     return loop
+
+
+def _common_info(
+    scenario: Scenario,
+    bundle: ModelBundle,
+    model: LinearModel,
+    gains: LawInputs | None,
+    dt: float,
+) -> dict[str, object]:
+    """What every run records of its inputs: bundle, model, gains, rate and guards."""
+    return {
+        "bundle": str(bundle.directory),
+        "linear_model": model.method,
+        "gains": gains.gains_used if gains else [],
+        "dt": dt,
+        "rate_hz": 1.0 / dt,
+        "guards": list(scenario.law.guards),
+        "guard_c_bar": list(gains.c_bar) if gains and gains.c_bar else None,
+    }
 
 
 def _input_limits(names: tuple[str, ...], limits: np.ndarray | None) -> list[dict] | None:
@@ -318,12 +334,12 @@ def run_continuous(
     dt = point.dt if rate is None else 1.0 / check_rate(rate)
     frames = int(round(scenario.duration_s / dt))
     log = RunLog(frames, len(scenario.input_names), scenario.input_names, dt)
+    sim = restore(point)
     if gains is not None:
-        gains.c_bar = guard_bounds(scenario, model, gains, 1.0 / dt, point)
+        gains.c_bar = guard_bounds(scenario, model, gains, 1.0 / dt, point, sim)
     schedule = gains.gain_schedule() if gains else None
     c_bar = gains.c_bar if gains else None
     tables = law_tables(scenario, schedule, log.t, len(scenario.input_names), c_bar)
-    sim = restore(point)
     coords = paper_coordinates(point, sim.profile)
     trim = np.array(coords.position_trim)
     ref = scenario.faults.reference_deviation(coords.position_trim)
@@ -333,11 +349,7 @@ def run_continuous(
     with threadpool_limits(1, user_api="blas"):
         count = plant.run(log.t, integration_boundaries(scenario, overrides))
     info = {
-        "bundle": str(bundle.directory),
-        "linear_model": model.method,
-        "gains": gains.gains_used if gains else [],
-        "dt": dt,
-        "rate_hz": 1.0 / dt,
+        **_common_info(scenario, bundle, model, gains, dt),
         "frames": count,
         "solver": f"scipy solve_ivp {CONTINUOUS_METHOD}, rtol {RTOL:g}, atol {ATOL:g}",
         "fault_injection": "continuous linear plant",
