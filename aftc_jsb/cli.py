@@ -16,6 +16,7 @@ from aftc_jsb import __version__, interrupts
 from aftc_jsb.atomic import prepare_output_dir, prepare_output_file
 from aftc_jsb.cli_learn import add_learn_parser
 from aftc_jsb.errors import AftcError
+from aftc_jsb.sysid import DEFAULT_EPISODE_S
 
 if TYPE_CHECKING:
     from aftc_jsb.pipeline import IdentifyResult
@@ -69,8 +70,8 @@ def cmd_identify(args: argparse.Namespace) -> int:
         out=args.out,
         seed=args.seed,
         dt=args.dt,
-        episode_s=args.episode_s,
-        structured=args.structured,
+        episode_s=None if args.one_flight else args.episode_s,
+        structured=not args.unstructured,
     )
     _print_identification(res)
     return 0
@@ -203,7 +204,7 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
         out=bundle_dir,
         seed=first.seed,
         gains=gain_requests(scenarios),
-        episode_s=args.episode_s or (SHIP_EPISODE_S if first.ship else None),
+        episode_s=None if args.one_flight else args.episode_s,
         path=glide_path_of(first.ship),
     )
     _print_identification(res)
@@ -239,7 +240,6 @@ def _pipeline_carrier(out: Path) -> None:
 
 
 DEFAULT_PIPELINE_SCENARIOS = ("paper-fig", "paper-fig-slow")
-SHIP_EPISODE_S = 10.0  # identification episodes near the deck (about 120 ft of descent each)
 PIPELINE_LADDER_RATES = (120.0, 960.0)
 
 
@@ -373,21 +373,14 @@ def _add_identify_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--duration", type=float, default=120.0, help="total log length, s (default 120)"
     )
-    p.add_argument(
-        "--episode-s",
-        type=float,
-        nargs="?",
-        const=10.0,
-        default=None,
-        help="cut --duration into episodes of this length, each from the restored trim "
-        "(alone: 10 s, about 150 ft of descent on cvf; default: one flight)",
-    )
+    _add_episode_options(p)
     p.add_argument("--seed", type=int, default=0, help="excitation seed (episode i: seed + i)")
     p.add_argument(
-        "--structured",
+        "--unstructured",
         action="store_true",
-        help="write the structured fit (dtheta' = dq and the glide-path dh' imposed) as the "
-        "identified model (it is reported in identification.json either way)",
+        help="write the free fit (every row fitted as a zero-order hold) as the identified model "
+        "instead of the structured one (kinematic rows imposed, dynamic rows through JSBSim's "
+        "integrators); both are reported in identification.json",
     )
     p.add_argument("--out", required=True, help="output folder (a model bundle)")
     p.set_defaults(func=cmd_identify)
@@ -449,11 +442,23 @@ def _add_pipeline_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--no-run", action="store_true", help="build the bundle only")
     p.add_argument("--no-ladder", action="store_true", help="skip the realism ladder")
     p.add_argument("--no-carrier", action="store_true", help="skip the carrier approach")
-    p.add_argument(
-        "--episode-s", type=float, default=None,
-        help="identification episodes of this length (default: one flight; 10 s with a ship)",
-    )  # fmt: skip
+    _add_episode_options(p)
     p.set_defaults(func=cmd_pipeline)
+
+
+def _add_episode_options(p: argparse.ArgumentParser) -> None:
+    """--episode-s and --one-flight, shared by identify and pipeline."""
+    p.add_argument(
+        "--episode-s",
+        type=float,
+        default=DEFAULT_EPISODE_S,
+        help="cut --duration into episodes of this length, each from the restored trim point "
+        f"with its own seed and twin (default {DEFAULT_EPISODE_S:g} s, about 300 ft of descent "
+        "on cvf)",
+    )
+    p.add_argument(
+        "--one-flight", action="store_true", help="log --duration as one flight, no episodes"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:

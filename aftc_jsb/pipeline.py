@@ -28,13 +28,18 @@ from aftc_jsb.plant.linear_plant import discretize, simulate
 from aftc_jsb.plant.linearize import LinearModel, jacobian
 from aftc_jsb.plant.sim import DEFAULT_DT
 from aftc_jsb.plant.trim import TrimPoint, trim
-from aftc_jsb.sysid.episodes import check_flyable, collect_episodes, plan_episodes
+from aftc_jsb.sysid.episodes import (
+    DEFAULT_EPISODE_S,
+    check_flyable,
+    collect_episodes,
+    plan_episodes,
+)
 from aftc_jsb.sysid.excitation import ExcitationSpec, MultisineSpec, generate
 from aftc_jsb.sysid.identify import IdentifiedModel, compare_eigenvalues, identify
 from aftc_jsb.sysid.streams import PARQUET_RECORD, Streams, check_length, collect
 from aftc_jsb.sysid.streams import load as load_streams
 from aftc_jsb.sysid.streams import save as save_streams
-from aftc_jsb.sysid.structured import StructuredFit, identify_structured, kinematic_rows
+from aftc_jsb.sysid.structured import StructuredFit, identify_through_integrators, kinematic_rows
 
 # Behaviour policy during data collection: a mild LQR on the Jacobian keeps the near-zero
 # height mode and the phugoid bounded; off-policy learning allows any behaviour policy.
@@ -86,8 +91,8 @@ def trim_and_identify(
     seed: int = 0,
     dt: float = DEFAULT_DT,
     gains: Sequence[tuple[Any, ...]] = (),
-    episode_s: float | None = None,
-    structured: bool = False,
+    episode_s: float | None = DEFAULT_EPISODE_S,
+    structured: bool = True,
     path: tuple[float | None, float] = (None, 0.0),
 ) -> IdentifyResult:
     """Trim at frame time ``dt``, linearise, excite and log, identify, learn K_t for each
@@ -96,8 +101,9 @@ def trim_and_identify(
 
     ``episode_s`` cuts the ``duration_s`` of data into episodes of that length, each from the
     restored trim point (None: one flight). A flight that would reach the ground is refused
-    before flying. ``structured`` writes the structured fit (dtheta' = dq and the glide-path
-    dh' imposed) as the identified model; it is reported in identification.json either way.
+    before flying. ``structured`` (default) writes the structured fit (dtheta' = dq and the
+    glide-path dh' imposed, the dynamic rows through JSBSim's integrators) as the identified
+    model, else the free fit; both are reported in identification.json.
 
     When collection stops early the bundle is left as it was and the streams are kept in
     ``<out>.stopped/streams`` (for ``learn --allow-partial``).
@@ -173,14 +179,17 @@ def _identify_into(
 def fit_streams(
     point: TrimPoint, jac: LinearModel, streams: Streams
 ) -> tuple[IdentifiedModel, StructuredFit]:
-    """The unstructured fit and the structured one (kinematic rows imposed), per episode."""
+    """The unstructured fit and the structured one (kinematic rows imposed, the dynamic rows
+    through JSBSim's integrators), per episode."""
     _, X, U = streams.arrays()
     names = {"state_names": STATE_NAMES, "input_names": jac.input_names, "units": jac.units}
     episodes = streams.episodes()
     fit = identify(X, U, point.dt, episodes=episodes, **names)
     vt0 = paper_coordinates(point).vt0_mps
     rows = kinematic_rows(vt0, point.gamma_deg, m=len(U[0]), path_gamma_deg=point.path_gamma_deg)
-    return fit, identify_structured(X, U, point.dt, rows, episodes=episodes, **names)
+    scheme = streams.integrators()
+    sfit = identify_through_integrators(X, U, point.dt, rows, scheme, episodes=episodes, **names)
+    return fit, sfit
 
 
 def collect_streams(
@@ -316,7 +325,7 @@ def learn_gain(
     streams = load_streams(streams_dir)
     partial = streams.check_complete(allow_partial)
     meta = streams.metadata
-    t, X, U = streams.arrays()
+    t, X, U = streams.learner_arrays()
     extra: dict[str, Any] = {"streams_sha256": meta[PARQUET_RECORD]["sha256"]}
     if method == "pi" and K0 is None:
         K0 = behaviour_k0(meta, streams_dir)

@@ -18,13 +18,11 @@ import time
 import numpy as np
 
 from aftc_jsb.learning import build_learning_data, learn, model_based_gain, relative_gain_error
-from aftc_jsb.pipeline import _learner_settings, collect_streams
-from aftc_jsb.plant.coords import paper_coordinates
+from aftc_jsb.pipeline import _learner_settings, collect_streams, fit_streams
 from aftc_jsb.plant.linearize import jacobian
 from aftc_jsb.plant.trim import trim
 from aftc_jsb.sysid.episodes import altitude_band
 from aftc_jsb.sysid.identify import classify_longitudinal_modes, compare_eigenvalues
-from aftc_jsb.sysid.structured import identify_structured, kinematic_rows
 
 TOTAL_S = 120.0
 EPISODES = (None, 10.0, 20.0, 30.0)
@@ -43,13 +41,12 @@ def _row(point, jac, episode_s: float | None, seed: int) -> dict:  # noqa: ANN00
     t0 = time.perf_counter()
     streams = collect_streams(point, jac, TOTAL_S, episode_s, seed=seed)
     t_fly = time.perf_counter() - t0
-    t, X, U = streams.arrays()
     ep = streams.episodes()
-    m = U.shape[1]
-    rows = kinematic_rows(paper_coordinates(point).vt0_mps, point.gamma_deg, m=m)
     t0 = time.perf_counter()
-    fit = identify_structured(X, U, point.dt, rows, episodes=ep)
+    _, fit = fit_streams(point, jac, streams)
     t_id = time.perf_counter() - t0
+    t, X, U = streams.learner_arrays()
+    m = U.shape[1]
     out = {"episodes": int(ep.max()) + 1, "fly_s": t_fly, "identify_s": t_id}
     for name in ("short_period", "phugoid"):
         ref, got = _mode(jac.a, name), _mode(fit.model.A, name)

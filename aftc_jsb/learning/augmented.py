@@ -224,10 +224,10 @@ def _names(
 def _arrays(
     source: Any, names: tuple[tuple[str, ...], tuple[str, ...]], episodes: Any
 ) -> tuple[np.ndarray, ...]:
-    """(t, X, U, episodes) of ``source``; Streams: minus the twin, inputs delayed (``arrays``)."""
+    """(t, X, U, episodes) of ``source``; Streams: as the learner sees them (``learner_arrays``)."""
     sn, un = names
     if _is_streams(source):
-        t, X, U = source.arrays()
+        t, X, U = source.learner_arrays()
         ep = source.episodes() if episodes is None else episodes
     elif hasattr(source, "columns"):
         t, X, U = streams_arrays(source, sn, un)

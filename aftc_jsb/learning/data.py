@@ -33,6 +33,7 @@ from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.quadrature import box_rows, outer, smooth_rows
 from aftc_jsb.learning.svec import n_sym, phi, svec, triu, unsvec
 from aftc_jsb.paper import INPUT_NAMES, STATE_NAMES, UNITS
+from aftc_jsb.sysid.segments import episode_bounds
 from aftc_jsb.validate import integer, positive
 
 PAPER_STATE_NAMES = STATE_NAMES
@@ -316,21 +317,6 @@ def _smooth_rows(
         None if parts[0][k] is None else np.concatenate([p[k] for p in parts])
         for k in range(len(parts[0]))
     )
-
-
-def episode_bounds(episodes: Any, n_frames: int) -> list[tuple[int, int]]:
-    """[start, stop) of each episode (one episode when None); non-decreasing indices."""
-    if episodes is None:
-        return [(0, n_frames)]
-    ep = np.asarray(episodes)
-    if ep.shape != (n_frames,) or (n_frames > 1 and np.any(np.diff(ep) < 0)):
-        raise AftcError(
-            f"episodes must be {n_frames} non-decreasing indices (one per frame), "
-            f"got shape {ep.shape}"
-        )
-    cuts = np.flatnonzero(np.diff(ep) != 0) + 1
-    edges = [0, *cuts.tolist(), n_frames]
-    return list(zip(edges[:-1], edges[1:], strict=True))
 
 
 def _episode_windows(

@@ -327,3 +327,84 @@ def _checked_vector(v: np.ndarray, size: int, name: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)):
         raise AftcError(f"{name} must be finite, got {arr.tolist()}")
     return arr
+
+
+# --- the engines' thrust-equivalent throttle -------------------------------------------------
+THROTTLE_INPUT = "dp"  # the paper's throttle input
+
+
+@njit(cache=True)
+def thrust_equivalent(n2: np.ndarray, idle: np.ndarray, span: np.ndarray, n2norm0: np.ndarray,
+                      norm_per_unit: float) -> float:  # fmt: skip
+    """Throttle deviation (paper units) on the tangent at trim that gives the engines' thrust.
+
+    JSBSim's turbine makes ``idle + mil * N2norm^2`` (FGTurbine::Run) with N2 behind the
+    throttle by a rate-limited spool: the mean N2norm^2 over the engines, linearised at trim
+    (``N2norm0``), is the throttle the thrust responds to, exactly linear in thrust.
+    """
+    sq = 0.0
+    sq0 = 0.0
+    mean0 = 0.0
+    for i in range(n2.shape[0]):
+        r = (n2[i] - idle[i]) / span[i]
+        sq += r * r
+        sq0 += n2norm0[i] * n2norm0[i]
+        mean0 += n2norm0[i]
+    count = n2.shape[0]
+    return (sq - sq0) / count / (2.0 * mean0 / count) / norm_per_unit
+
+
+@dataclass(frozen=True)
+class ThrustInput:
+    """What :func:`thrust_equivalent` needs for one aircraft at one trim point."""
+
+    channel: int  # index of the throttle in u
+    n2_properties: tuple[str, ...]
+    n2_idle: tuple[float, ...]
+    n2_span: tuple[float, ...]
+    n2norm0: tuple[float, ...]
+    norm_per_unit: float  # throttle norm per paper unit
+
+    def describe(self) -> str:
+        """One line for the streams' sidecar."""
+        return (
+            f"u[{self.channel}] ({THROTTLE_INPUT}) is the engines' thrust-equivalent throttle: "
+            "mean N2norm^2 linearised at trim (FGTurbine thrust = idle + mil N2norm^2), "
+            "not the throttle lever position"
+        )
+
+
+def thrust_input(sim: Simulation, coords: PaperCoordinates, point: TrimPoint) -> ThrustInput | None:
+    """The thrust-equivalent throttle of ``sim``'s turbines about ``point`` (None: no dp)."""
+    if THROTTLE_INPUT not in coords.input_names:
+        return None
+    spools = sim.engine_spools()
+    props = tuple(sim.engine_property(i, "n2") for i in range(len(spools)))
+    missing = [p for p in props if p not in point.engines]
+    if not spools or missing:
+        raise AftcError(f"trim point holds no engine state {missing or 'n2'}: re-trim")
+    idle = tuple(s["idle_n2"] for s in spools)
+    span = tuple(s["max_n2"] - s["idle_n2"] for s in spools)
+    norm0 = tuple((point.engines[p] - lo) / w for p, lo, w in zip(props, idle, span, strict=True))
+    channel = coords.input_names.index(THROTTLE_INPUT)
+    per_unit = sim.profile.channel(THROTTLE_INPUT).pilot_per_unit
+    return ThrustInput(channel, props, idle, span, norm0, per_unit)
+
+
+class ThrustReader:
+    """Per-frame thrust-equivalent throttle through cached N2 nodes (no allocation)."""
+
+    def __init__(self, sim: Simulation, spec: ThrustInput) -> None:
+        self.spec = spec
+        self._get = [sim.prop(p).get for p in spec.n2_properties]
+        self._n2 = np.zeros(len(self._get))
+        self._idle = np.array(spec.n2_idle)
+        self._span = np.array(spec.n2_span)
+        self._norm0 = np.array(spec.n2norm0)
+
+    def read(self) -> float:
+        """The thrust-equivalent throttle deviation now, paper units."""
+        for i, get in enumerate(self._get):
+            self._n2[i] = get()
+        return thrust_equivalent(self._n2, self._idle, self._span, self._norm0,
+                                 self.spec.norm_per_unit)  # fmt: skip

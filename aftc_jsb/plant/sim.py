@@ -32,6 +32,13 @@ JSBSIM_VERSION: str = jsbsim.__version__
 DEFAULT_DT: float = 1.0 / 120.0
 
 # Rigid-body state read after trim and written back as initial conditions.
+# JSBSim's integrator selection per state group (FGPropagate).
+INTEGRATOR_PROPERTIES: dict[str, str] = {
+    "rotational_rate": "simulation/integrator/rate/rotational",
+    "translational_rate": "simulation/integrator/rate/translational",
+    "rotational_position": "simulation/integrator/position/rotational",
+    "translational_position": "simulation/integrator/position/translational",
+}
 STATE_TO_IC: dict[str, str] = {
     "velocities/u-fps": "ic/u-fps",
     "velocities/v-fps": "ic/v-fps",
@@ -322,6 +329,10 @@ class Simulation:
         """Write several properties."""
         for name, value in values.items():
             self.set(name, value)
+
+    def integrators(self) -> dict[str, int]:
+        """JSBSim's integration rule per state group (eIntegrateType codes), read back."""
+        return {k: int(round(self.get(p))) for k, p in INTEGRATOR_PROPERTIES.items()}
 
     def engine_property(self, index: int, state: str) -> str:
         """Name of an engine state property, e.g. ``propulsion/engine[1]/n2``."""

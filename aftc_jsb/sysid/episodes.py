@@ -5,7 +5,7 @@ Each episode restores the trim point (:func:`aftc_jsb.plant.trim.restore`, repro
 ``episode`` column; its time ``t`` starts at 0. A short episode keeps the data inside an
 altitude band below the trim point (the glide path sinks at ``V sin|gamma|``), so the
 glide-slope trim does not drift away from the data. Identification and learning treat the
-episodes as separate trajectories (:func:`aftc_jsb.sysid.streams.episode_bounds`).
+episodes as separate trajectories (:func:`aftc_jsb.sysid.segments.episode_bounds`).
 """
 
 from __future__ import annotations
@@ -20,13 +20,9 @@ import pandas as pd
 from aftc_jsb.errors import AftcError
 from aftc_jsb.plant.envelope import Envelope
 from aftc_jsb.plant.trim import TrimPoint, restore
+from aftc_jsb.sysid import DEFAULT_EPISODE_S  # noqa: F401 (re-exported)
 from aftc_jsb.sysid.streams import EPISODE_COLUMN, Streams, check_length, collect
 
-# Default episode length: cvf sinks 15 ft/s on its -3.5 deg approach, so 10 s episodes stay
-# within 150 ft below the trim point (a single 120 s flight: 1,800 ft). Measured on cvf
-# (120 s total, unstructured fit): short period / phugoid errors 0.5 / 0.8 % with 10 s
-# episodes, 0.7 / 1.7 % (20 s), 0.8 / 1.3 % (30 s), 2.3 / 2.7 % (one flight).
-DEFAULT_EPISODE_S = 10.0
 FT_PER_M = 1.0 / 0.3048
 
 

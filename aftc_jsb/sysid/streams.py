@@ -4,7 +4,11 @@ Each frame k logs time t_k, the state x_k read before the step, the commanded
 u_k written for the step, the applied u_k (actuator outputs during the step,
 held over [t_k, t_k+1)), and the raw JSBSim values behind them. Columns:
 ``t``, ``x_<state>``, ``u_<input>`` (applied: what the learner sees),
-``ucmd_<input>`` (commanded), ``raw_<property>``.
+``ucmd_<input>`` (commanded), ``raw_<property>``, and ``uthr_dp``: the engines'
+thrust-equivalent throttle (:func:`aftc_jsb.plant.coords.thrust_equivalent`), which the
+identification and the learner use in place of the lever position (the spool is the
+throttle's actuator, and thrust is quadratic in it). The sidecar records JSBSim's
+integrators (:mod:`aftc_jsb.sysid.integration`).
 
 The glide-slope trim is not an equilibrium of the descending 6-DOF: density and
 thrust change along the path (the terms the paper drops from (8)-(10)), so at
@@ -20,7 +24,7 @@ from __future__ import annotations
 import json
 import platform
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -36,11 +40,16 @@ from aftc_jsb.plant.coords import (
     STATE_PROPERTIES,
     PaperCoordinates,
     PlantIO,
+    ThrustInput,
+    ThrustReader,
     paper_coordinates,
+    thrust_input,
 )
 from aftc_jsb.plant.envelope import Envelope
 from aftc_jsb.plant.trim import TrimPoint, restore
 from aftc_jsb.progress import progress
+from aftc_jsb.sysid.integration import IntegratorScheme, learner_streams
+from aftc_jsb.sysid.segments import episode_bounds
 from aftc_jsb.validate import matrix, positive
 
 STREAMS_FILE = "streams.parquet"
@@ -52,6 +61,8 @@ PARQUET_RECORD = "parquet"  # sidecar key: {"sha256", "size"} of streams.parquet
 MAX_DURATION_S = 3600.0
 MAX_FRAMES = 432_000
 SIDECAR_KEYS = ("aircraft", "trim_point", "dt", "state_names", "input_names", "units")
+THRUST_PREFIX = "uthr_"  # the thrust-equivalent throttle (and "uthrref_" of the twin)
+INTEGRATORS_KEY = "integrators"  # sidecar: JSBSim's integration rules (sysid.integration)
 EXTRA_RAW = ("position/h-agl-ft", "propulsion/engine[0]/n2", "propulsion/engine[0]/thrust-lbs")
 
 
@@ -115,7 +126,10 @@ class Streams:
         return "xref_dv" in self.frame.columns
 
     def arrays(
-        self, referenced: bool = True, input_delay_frames: int = JSBSIM_INPUT_DELAY_FRAMES
+        self,
+        referenced: bool = True,
+        input_delay_frames: int = JSBSIM_INPUT_DELAY_FRAMES,
+        thrust: bool = True,
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(t, X, U) with U[k] the applied input held over [t_k, t_k+1).
 
@@ -123,38 +137,55 @@ class Streams:
         logged at frame k first acts over [t_k+1, t_k+2): with ``input_delay_frames = 1``
         (the default) U is the logged positions shifted by one frame (U[0] = the position
         at the start, 0 deviation). Minus the unexcited twin when logged and ``referenced``.
+        With ``thrust`` the throttle column is the engines' thrust-equivalent throttle when
+        the streams logged it (:attr:`thrust_logged`; older streams: the lever position).
         """
         names = self.metadata["input_names"]
         if len(self.frame) == 0:
             raise AftcError("streams hold no frames")
         t = self.frame["t"].to_numpy(dtype=float)
         X = self.frame[[f"x_{s}" for s in STATE_NAMES]].to_numpy(dtype=float)
-        U = self.frame[[f"u_{s}" for s in names]].to_numpy(dtype=float)
+        U = self._inputs("u_", names, thrust)
         if referenced and self.has_reference:
             X = X - self.frame[[f"xref_{s}" for s in STATE_NAMES]].to_numpy(dtype=float)
-            U = U - self.frame[[f"uref_{s}" for s in names]].to_numpy(dtype=float)
+            U = U - self._inputs("uref_", names, thrust)
         if input_delay_frames:
             U = delay_per_episode(U, self.episodes(), input_delay_frames)
+        return t, X, U
+
+    def _inputs(self, prefix: str, names: list[str], thrust: bool) -> np.ndarray:
+        """Applied inputs (``u_``/``uref_``); the throttle thrust-equivalent if asked and logged."""
+        thr = THRUST_PREFIX if prefix == "u_" else THRUST_PREFIX.rstrip("_") + "ref_"
+        cols = [
+            f"{thr}{s}" if thrust and f"{thr}{s}" in self.frame.columns else f"{prefix}{s}"
+            for s in names
+        ]
+        return self.frame[cols].to_numpy(dtype=float)
+
+    @property
+    def thrust_logged(self) -> bool:
+        """Whether the engines' thrust-equivalent throttle was logged."""
+        return any(c.startswith(THRUST_PREFIX) for c in self.frame.columns)
+
+    def integrators(self) -> IntegratorScheme:
+        """JSBSim's integration rules these streams were flown with (older: the defaults)."""
+        return IntegratorScheme.from_dict(self.metadata.get(INTEGRATORS_KEY))
+
+    def learner_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(t, X, U) for the continuous-time learner: :meth:`arrays` re-expressed through
+        JSBSim's integrators (:func:`aftc_jsb.sysid.integration.learner_streams`)."""
+        t, X, U = self.arrays()
+        X, U = learner_streams(X, U, self.integrators(), self.episodes())
         return t, X, U
 
 
 def delay_per_episode(U: np.ndarray, episode: np.ndarray, frames: int) -> np.ndarray:
     """U shifted ``frames`` later inside each episode (zeros at each episode's start)."""
     out = np.zeros_like(U)
-    for lo, hi in episode_bounds(episode):
+    for lo, hi in episode_bounds(episode, len(episode)):
         if hi - lo > frames:
             out[lo + frames : hi] = U[lo : hi - frames]
     return out
-
-
-def episode_bounds(episode: np.ndarray) -> list[tuple[int, int]]:
-    """[start, stop) frame ranges of the consecutive runs of equal episode index."""
-    episode = np.asarray(episode)
-    if episode.size == 0:
-        return []
-    cuts = np.flatnonzero(np.diff(episode) != 0) + 1
-    edges = [0, *cuts.tolist(), int(episode.size)]
-    return list(zip(edges[:-1], edges[1:], strict=True))
 
 
 def collect(
@@ -182,6 +213,9 @@ def collect(
         frame[f"xref_{s}"] = twin.frame[f"x_{s}"].to_numpy()[:count]
     for s in names:
         frame[f"uref_{s}"] = twin.frame[f"u_{s}"].to_numpy()[:count]
+        if f"{THRUST_PREFIX}{s}" in twin.frame.columns:
+            ref = THRUST_PREFIX.rstrip("_") + "ref_"
+            frame[f"{ref}{s}"] = twin.frame[f"{THRUST_PREFIX}{s}"].to_numpy()[:count]
     meta = {
         **streams.metadata,
         "n_frames": count,
@@ -209,9 +243,11 @@ def _fly(
     n_frames, m = _check_excitation(excitation, coords)
     K_b = _check_gain(behaviour_gain, coords)
     io = PlantIO(sim, coords)
+    spec = thrust_input(sim, coords, point)
+    thrust = ThrustReader(sim, spec).read if spec is not None else None
     extra = [sim.prop(p).get for p in EXTRA_RAW if sim.has(p)]
     extra_names = [p for p in EXTRA_RAW if sim.has(p)]
-    log = _Log(n_frames, coords, extra_names)
+    log = _Log(n_frames, coords, extra_names, spec)
     x, u_cmd, u_app = np.zeros(coords.n), np.zeros(m), np.zeros(m)
     termination = "completed"
     agl, alpha = sim.prop("position/h-agl-ft").get, sim.prop("aero/alpha-deg").get
@@ -231,9 +267,14 @@ def _fly(
         sim.run()
         io.read_applied(u_app)
         log.store(k, k * sim.dt, x, u_cmd, u_app, io.read_raw_positions(), extra)
+        if thrust is not None:
+            log.u_thrust[k] = thrust()
     bar.close()
     frame = log.frame()
     meta = _metadata(point, coords, sim.dt, termination, len(frame), K_b, description)
+    meta[INTEGRATORS_KEY] = IntegratorScheme(**sim.integrators()).to_dict()
+    if spec is not None:
+        meta["thrust_input"] = {**asdict(spec), "note": spec.describe()}
     meta["planned_frames"] = n_frames
     return Streams(frame=frame, metadata=meta)
 
@@ -241,8 +282,16 @@ def _fly(
 class _Log:
     """Preallocated per-frame arrays; turned into a DataFrame once, after the loop."""
 
-    def __init__(self, n_frames: int, coords: PaperCoordinates, extra_names: list[str]) -> None:
+    def __init__(
+        self,
+        n_frames: int,
+        coords: PaperCoordinates,
+        extra_names: list[str],
+        thrust: ThrustInput | None = None,
+    ) -> None:
         self.coords = coords
+        self.thrust = thrust
+        self.u_thrust = np.zeros(n_frames)
         self.extra_names = extra_names
         self.t = np.zeros(n_frames)
         self.x = np.zeros((n_frames, coords.n))
@@ -289,6 +338,8 @@ class _Log:
             cols[f"raw_{p}"] = self.raw_pos[:n, j]
         for i, p in enumerate(self.extra_names):
             cols[f"raw_{p}"] = self.raw_extra[:n, i]
+        if self.thrust is not None:
+            cols[f"{THRUST_PREFIX}{c.input_names[self.thrust.channel]}"] = self.u_thrust[:n]
         return pd.DataFrame(cols)
 
 
@@ -340,8 +391,10 @@ def _metadata(
         "state_names": list(STATE_NAMES),
         "input_names": list(coords.input_names),
         "units": coords.units(),
-        "learner_input": "u_* = applied positions (actuator outputs); the one logged at frame k "
-        "acts over [t_k+1, t_k+2) (JSBSim integrates before computing forces)",
+        "learner_input": "u_* = applied positions (actuator outputs), the throttle as the "
+        "engines' thrust-equivalent (uthr_*) where logged; the one logged at frame k acts over "
+        "[t_k+1, t_k+2) (JSBSim integrates before computing forces); the learner sees them "
+        "re-expressed through JSBSim's integrators (sysid.integration.learner_streams)",
         "behaviour_gain": K_b.tolist(),
         "excitation": description or {},
         "versions": package_versions(),

@@ -9,7 +9,12 @@ rows of (8)-(10) are kinematics, not aerodynamics:
   (``V sin gamma - tan gamma0 V cos gamma``; its dv coefficient ``sin gamma0 - tan gamma0 cos
   gamma0`` vanishes). The Jacobian of :mod:`aftc_jsb.plant.linearize` has the same rows.
 
-The fit is the exact zero-order-hold one-step prediction ``x_{k+1} = Phi x_k + Gamma u_k + c_d``
+Two fits. :func:`identify_through_integrators` (the default for 6-DOF streams) regresses the
+dynamic rows of the continuous model through JSBSim's own integration rules
+(:mod:`aftc_jsb.sysid.integration`): linear least squares, exact for a linear ``f``, with the
+ordinary least-squares covariance. :func:`identify_structured` (for streams that are a
+zero-order hold of a continuous model, such as the linear rungs and synthetic data) fits the
+exact zero-order-hold one-step prediction ``x_{k+1} = Phi x_k + Gamma u_k + c_d``
 with ``[[A, B, c], 0] = expm-generator``, solved by Gauss-Newton over the free (dynamic) rows
 only, started from the unstructured ``discrete-log`` fit; the imposed rows stay exact.
 Parameter confidence intervals come from the least-squares covariance ``s^2 (J^T J)^-1``
@@ -28,6 +33,7 @@ import scipy.linalg as sla
 
 from aftc_jsb.errors import AftcError
 from aftc_jsb.sysid.identify import IdentifiedModel, _fit_stats, identify, same_episode
+from aftc_jsb.sysid.integration import IntegratorScheme, scheme_one_step, scheme_regressors
 
 DYNAMIC_ROWS = (0, 1, 2)  # dv, dalpha, dq: fitted
 THETA_ROW, H_ROW = 3, 4  # imposed
@@ -239,6 +245,92 @@ def _model(
         residual_rms=rms,
         normalized_residual=norm,
         r2=r2,
+        eigenvalues=tuple(complex(z) for z in lam),
+    )
+    return IdentifiedModel(**fields)
+
+
+def identify_through_integrators(
+    X: np.ndarray,
+    U: np.ndarray,
+    dt: float,
+    imposed: dict[int, Any],
+    scheme: IntegratorScheme,
+    *,
+    episodes: Any = None,
+    state_names: Sequence[str] | None = None,
+    input_names: Sequence[str] | None = None,
+    units: dict[str, str] | None = None,
+) -> StructuredFit:
+    """The dynamic rows by least squares through JSBSim's rules, the others ``imposed``."""
+    start = identify(
+        X, U, dt, episodes=episodes, state_names=state_names, input_names=input_names, units=units
+    )
+    n, m = start.n, start.m
+    if sorted(imposed) != [THETA_ROW, H_ROW] or n != 5:
+        raise AftcError("identification through the integrators imposes the dtheta and dh rows")
+    rows = scheme_regressors(X, U, dt, scheme, episodes)
+    theta = np.zeros((n, n + m + 1))
+    std = np.zeros_like(theta)
+    blocks = []
+    for i in DYNAMIC_ROWS:
+        Z, y = rows.regressors[i], rows.targets[i]
+        col = np.sqrt(np.mean(Z**2, axis=0))
+        col = np.where(col > 0.0, col, 1.0)
+        sol, *_ = np.linalg.lstsq(Z / col, y, rcond=None)
+        theta[i] = sol / col
+        res = y - Z @ theta[i]
+        dof = max(y.size - Z.shape[1], 1)
+        cov = float(res @ res) / dof * np.linalg.pinv(Z.T @ Z)
+        std[i] = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+        blocks.append(cov)
+    for i, (a_row, b_row) in imposed.items():
+        theta[i, :n], theta[i, n : n + m] = a_row, b_row
+    free = np.zeros_like(theta, dtype=bool)
+    free[list(DYNAMIC_ROWS)] = True
+    A, B, c = theta[:, :n], theta[:, n : n + m], theta[:, -1]
+    model = _scheme_model(start, (A, B, c), X, U, dt, scheme, episodes, rows.frames)
+    energy = {u: float(np.sum(U[:, j] ** 2) * dt) for j, u in enumerate(start.input_names)}
+    rms = {u: float(np.sqrt(np.mean(U[:, j] ** 2))) for j, u in enumerate(start.input_names)}
+    cov_all = sla.block_diag(*blocks)
+    return StructuredFit(model, tuple(sorted(imposed)), std, cov_all, free, 0, energy, rms)
+
+
+def _scheme_model(
+    start: IdentifiedModel,
+    model: tuple[np.ndarray, np.ndarray, np.ndarray],
+    X: np.ndarray,
+    U: np.ndarray,
+    dt: float,
+    scheme: IntegratorScheme,
+    episodes: Any,
+    samples: int,
+) -> IdentifiedModel:
+    """The record of a fit through the integrators: one-step residuals by the same rules."""
+    pred, real, now = scheme_one_step(X, U, dt, scheme, model, episodes)
+    res, inc = real - pred, real - now
+    rms = np.sqrt(np.mean(res**2, axis=0))
+    inc_rms = np.sqrt(np.mean(inc**2, axis=0))
+    ss_tot = np.sum((inc - inc.mean(axis=0)) ** 2, axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        norm = np.where(inc_rms > 0.0, rms / inc_rms, 0.0)
+        r2 = np.where(ss_tot > 0.0, 1.0 - np.sum(res**2, axis=0) / ss_tot, 1.0)
+    A = model[0]
+    lam = np.linalg.eigvals(A)
+    lam = lam[np.lexsort((-lam.imag, -np.abs(lam)))]
+    fields = {k: getattr(start, k) for k in start.__dataclass_fields__}
+    for key, value in zip(("A", "B", "c"), model, strict=True):
+        frozen = np.array(value, dtype=float)
+        frozen.flags.writeable = False
+        fields[key] = frozen
+    names = scheme.to_dict()["names"]
+    fields.update(
+        method=f"structured through JSBSim's integrators ({names['translational_rate']} "
+        f"velocity, {names['rotational_rate']} rates; kinematic rows imposed)",
+        residual_rms=tuple(map(float, rms)),
+        normalized_residual=tuple(map(float, norm)),
+        r2=tuple(map(float, r2)),
+        n_samples=samples,
         eigenvalues=tuple(complex(z) for z in lam),
     )
     return IdentifiedModel(**fields)

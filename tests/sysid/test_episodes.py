@@ -22,7 +22,7 @@ DT = 1.0 / 120.0
 
 @pytest.fixture(scope="module")
 def episodic(cvf_trim):  # noqa: ANN001, ANN201
-    return collect_streams(cvf_trim, jacobian(cvf_trim), 30.0, DEFAULT_EPISODE_S, seed=3)
+    return collect_streams(cvf_trim, jacobian(cvf_trim), 30.0, 10.0, seed=3)
 
 
 def test_episodes_restart_from_the_trim_point_with_their_own_seed(episodic) -> None:  # noqa: ANN001
@@ -102,7 +102,9 @@ def test_a_learning_interval_never_spans_two_episodes() -> None:
 def test_an_unflyable_condition_is_refused_before_flying(tmp_path) -> None:
     start = time.perf_counter()
     with pytest.raises(AftcError, match=r"predicted ground contact\) at t = \d"):
-        trim_and_identify("cvf", altitude_ft=1000.0, duration_s=120.0, out=tmp_path / "b")
+        trim_and_identify(
+            "cvf", altitude_ft=1000.0, duration_s=120.0, out=tmp_path / "b", episode_s=None
+        )
     assert time.perf_counter() - start < 1.0
     assert not (tmp_path / "b").exists()
 
@@ -144,7 +146,8 @@ def test_identify_cli_refuses_an_unflyable_condition_before_flying(tmp_path) -> 
     import sys
 
     cmd = [sys.executable, "-m", "aftc_jsb.cli", "identify", "--aircraft", "F4N"]
-    cmd += ["--altitude-ft", "1500", "--duration", "120", "--out", str(tmp_path / "b")]
+    cmd += ["--altitude-ft", "1500", "--duration", "120", "--one-flight"]
+    cmd += ["--out", str(tmp_path / "b")]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert res.returncode != 0
     assert "predicted ground contact) at t = " in res.stderr and "--episode-s" in res.stderr
