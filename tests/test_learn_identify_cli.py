@@ -148,7 +148,8 @@ def test_identify_honours_dt_end_to_end(tmp_path: Path) -> None:
     assert json.loads((out / "trim_point.json").read_text())["dt"] == 0.02
     streams = load(out / "streams")
     assert streams.metadata["dt"] == 0.02 and len(streams.frame) == 3000
-    assert np.allclose(np.diff(streams.frame["t"].to_numpy()), 0.02)
+    t, episode = streams.frame["t"].to_numpy(), streams.episodes()
+    assert episode.max() == 2 and np.allclose(np.diff(t)[np.diff(episode) == 0], 0.02)
     from aftc_jsb.learning.bundle import ModelBundle
 
     assert ModelBundle.open(out).linear_model("identified").trim_point["dt"] == 0.02

@@ -173,7 +173,7 @@ def test_streams_that_stop_early_leave_the_bundle_and_are_kept(tmp_path, monkeyp
     bundle = tmp_path / "bundle"
     shutil.copytree(bundle_dir(), bundle)
     with pytest.raises(AftcError, match=r"stopped: ground at t = 65.000 s \(bundle .* unchanged"):
-        pl.trim_and_identify("cvf", duration_s=120.0, out=bundle)
+        pl.trim_and_identify("cvf", duration_s=120.0, out=bundle, episode_s=None)
     kept = load(tmp_path / "bundle.stopped" / "streams")
     assert len(kept.frame) == 7800 and kept.partial()["planned_frames"] == 14400
     assert (bundle / "manifest.json").read_bytes() == (bundle_dir() / "manifest.json").read_bytes()
@@ -196,7 +196,7 @@ def test_episodic_structured_identify_cli_imposes_the_kinematics(tmp_path) -> No
     from aftc_jsb.sysid.streams import load
 
     cmd = [sys.executable, "-m", "aftc_jsb.cli", "identify", "--duration", "40"]
-    cmd += ["--episode-s", "--structured", "--out", str(tmp_path)]
+    cmd += ["--episode-s", "10", "--out", str(tmp_path)]
     res = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
     model = json.loads((tmp_path / "linear_model_identified.json").read_text())

@@ -156,3 +156,52 @@ def random_unstable(seed: int = 3) -> tuple[np.ndarray, np.ndarray]:
     """Seeded random 5x3 plant (seed 3: three unstable eigenvalues)."""
     rng = np.random.default_rng(seed)
     return 0.8 * rng.normal(size=(5, 5)), rng.normal(size=(5, 3))
+
+
+def rules_simulate(
+    A: Any,
+    B: Any,
+    dt: float,
+    E: Any,
+    Kb: Any = None,
+    *,
+    x0: Any = None,
+    scheme: Any = None,
+) -> SyntheticStreams:
+    """x' = A x + B u in the paper's states advanced by JSBSim's integration rules, not a ZOH.
+
+    Each frame's derivative ``d_k = A x_k + B u_k`` (``u_k = E_k - Kb x_k``) enters the rules of
+    :mod:`aftc_jsb.sysid.integration`: dq by the rotational-rate rule, dtheta by the attitude rule
+    on the old dq, dv and the flight-path angle (dtheta - dalpha) by the translational-rate rule,
+    dh by the position rule on its own row; histories start filled with the first frame, as
+    JSBSim's do.
+    """
+    from aftc_jsb.sysid.integration import IntegratorScheme
+
+    A, B = check_plant(A, B)
+    n, m = B.shape
+    if n != 5:
+        raise ValueError("rules_simulate is for the paper's five states")
+    scheme = scheme or IntegratorScheme()
+    beta = {g: scheme.weights(g) for g in scheme.to_dict() if g != "names"}
+    E = matrix("E", E, (None, m))
+    Kb = np.zeros((m, n)) if Kb is None else matrix("Kb", Kb, (m, n))
+    X, U = np.zeros((E.shape[0], n)), np.zeros_like(E)
+    x = np.zeros(n) if x0 is None else vector("x0", x0, n)
+    hist: dict[str, list[float]] = {}
+    for k in range(E.shape[0]):
+        X[k], U[k] = x, E[k] - Kb @ x
+        d = A @ x + B @ U[k]
+        now = {"v": d[0], "g": x[2] - d[1], "q": d[2], "th": x[2], "h": d[4]}
+        for key, value in now.items():
+            hist[key] = [value] * 5 if k == 0 else [value, *hist[key][:4]]
+        step = {
+            key: dt * float(np.dot(beta[group], hist[key][: len(beta[group])]))
+            for key, group in (("v", "translational_rate"), ("g", "translational_rate"),
+                               ("q", "rotational_rate"), ("th", "rotational_position"),
+                               ("h", "translational_position"))
+        }  # fmt: skip
+        gamma = x[3] - x[1] + step["g"]
+        x = np.array([x[0] + step["v"], 0.0, x[2] + step["q"], x[3] + step["th"], x[4] + step["h"]])
+        x[1] = x[3] - gamma
+    return SyntheticStreams(np.arange(E.shape[0]) * dt, X, U)

@@ -131,7 +131,8 @@ def test_report_lists_every_run_with_its_terminations(bundle: ModelBundle, tmp_p
         assert p.is_file() and p.stat().st_size > 0
     for text in ("paper-fig-slow", "alpha 7.977 deg", "theta 4.477 deg", "140 kt CAS", "2500 ft"):
         assert text in report
-    assert "identified (discrete-log least squares" in report and "data/cvf" in report
+    assert "identified (structured through JSBSim's integrators" in report
+    assert "data/cvf" in report
     assert "30 rad/s" in report and "retrim = true" in report
     links = re.findall(r"\]\(([^)]+\.png)\)", report)
     assert links and all((tmp_path / link).is_file() for link in links)

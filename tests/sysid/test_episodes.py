@@ -15,7 +15,8 @@ from aftc_jsb.plant.linearize import jacobian
 from aftc_jsb.plant.trim import trim
 from aftc_jsb.sysid.episodes import DEFAULT_EPISODE_S, plan_episodes
 from aftc_jsb.sysid.identify import identify
-from aftc_jsb.sysid.streams import load, save
+from aftc_jsb.sysid.integration import IntegratorScheme
+from aftc_jsb.sysid.streams import Streams, load, save
 
 DT = 1.0 / 120.0
 
@@ -53,8 +54,14 @@ def test_episode_column_round_trips_and_old_streams_are_one_episode(
 ) -> None:
     back = load(save(episodic, tmp_path / "s"))
     assert np.array_equal(back.episodes(), episodic.episodes())
-    old = load(shipped_bundle / "streams")
-    assert "episode" not in old.frame.columns and not old.episodes().any()
+    shipped = load(shipped_bundle / "streams")
+    keep = [c for c in shipped.frame.columns if c != "episode" and not c.startswith("uthr")]
+    meta = {k: v for k, v in shipped.metadata.items() if k not in ("episodes", "integrators")}
+    old = load(save(Streams(shipped.frame[keep], meta), tmp_path / "old"))
+    assert not old.episodes().any() and not old.thrust_logged
+    assert old.integrators() == IntegratorScheme()  # streams before the record: JSBSim's defaults
+    _, _, U = old.arrays()
+    assert np.allclose(U[1:, 2], (shipped.frame["u_dp"] - shipped.frame["uref_dp"])[:-1])
 
 
 def test_plan_episodes_cuts_the_total() -> None:
