@@ -13,7 +13,7 @@ from aftc_jsb.learning.synthetic import approach_aircraft, multisine, zoh_simula
 from aftc_jsb.pipeline import collect_streams, trim_and_identify
 from aftc_jsb.plant.linearize import jacobian
 from aftc_jsb.plant.trim import trim
-from aftc_jsb.sysid.episodes import DEFAULT_EPISODE_S, plan_episodes
+from aftc_jsb.sysid.episodes import plan_episodes
 from aftc_jsb.sysid.identify import identify
 from aftc_jsb.sysid.integration import IntegratorScheme
 from aftc_jsb.sysid.streams import Streams, load, save
