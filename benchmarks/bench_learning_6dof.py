@@ -13,18 +13,21 @@ compares it with the model-based K (Riccati on the Jacobian at the trim point). 
 3. the best setting found.
 
 Columns: ``Jac`` = |K_learned - K_jac| / |K_jac| (the target, <= 5 %); ``id-Jac`` = the same for
-the Riccati gain of the least-squares identified model (``aftc_jsb.sysid.identify``) on the same,
+the Riccati gain of the structured model identified through JSBSim's integrators
+(``aftc_jsb.sysid.structured.identify_through_integrators``) on the same,
 noise-free flight: how far the 6-DOF data themselves are from the Jacobian; ``L-id`` = learned
 vs identified gain: how far the learner is from what the data say.  Errors are mean (max) over
 the seeds of the multisine phases (Schroeder phases ignore the seed: one flight).  ``mid %`` in
 the headline compares with the Jacobian trimmed at the record's mean altitude.  PI starts from
 the behaviour gain, else from the Jacobian LQR of Q = 100 I.
 
-Measured (JSBSim 1.3.3, 4 seeds, 2500 ft): pipeline defaults 5.8 % (R = I) and 10.4 % (R = 0.01 I);
-recommended setting 1.5 % (max 1.9 %) and 1.3 % (max 2.0 %), Hurwitz everywhere.  The floor is the
-data, not the learner: the identified model's gain is itself 1.2-1.4 % from K_jac.  The learner is
-sensitive to the slow (< 0.2 Hz) equation error of the 6-DOF against any 5-state LTI model; a
-stiffer behaviour LQR, no tones below 0.02 Hz, random phases and short intervals keep it small.
+Measured (JSBSim 1.3.3, --quick, 2500 ft, one 120 s flight; the learner sees the streams
+through JSBSim's integrators, the identified model is the structured fit through them):
+recommended setting 1.37 % (R = I) and 0.99 % (R = 0.01 I), 60 s of data 0.91 % and 0.90 %,
+the pipeline's exploration 2.12 % and 1.62 %, Hurwitz everywhere; the identified model's gain
+is itself 1.7 % and 1.35 % from K_jac. One long flight descends 1,800 ft: the pipeline flies
+20 s episodes instead, where the same learner is within 0.25-0.35 %
+(``benchmarks/bench_identify_episodes.py``).
 A full run takes about 2 minutes on 2 cores (flights in 2 processes).
 """
 
@@ -48,11 +51,12 @@ from aftc_jsb.pipeline import (
     EXCITATION_AMPLITUDE,
     EXCITATION_BAND_HZ,
 )
+from aftc_jsb.plant.coords import paper_coordinates
 from aftc_jsb.plant.linearize import LinearModel, jacobian
 from aftc_jsb.plant.trim import trim
 from aftc_jsb.sysid.excitation import ExcitationSpec, MultisineSpec, generate
-from aftc_jsb.sysid.identify import identify
 from aftc_jsb.sysid.streams import collect
+from aftc_jsb.sysid.structured import identify_through_integrators, kinematic_rows
 
 AIRCRAFT = "cvf"
 SPEED_KT, GAMMA_DEG = 140.0, -3.5
@@ -146,13 +150,18 @@ def fly(f: Flight) -> dict[str, Any]:
     t0 = time.perf_counter()
     streams = collect(point, generate(spec), Kb, reference=True)
     wall = time.perf_counter() - t0
-    t, X, U = streams.arrays()
+    _, X_raw, U_raw = streams.arrays()
+    t, X, U = streams.learner_arrays()  # what the pipeline's learner sees
     h = streams.frame["raw_position/h-sl-ft"].to_numpy()
     return {
         "flight": f,
         "t": t,
         "X": X,
         "U": U,
+        "X_raw": X_raw,
+        "U_raw": U_raw,
+        "scheme": streams.integrators(),
+        "point": point,
         "Kb": Kb,
         "termination": streams.termination,
         "h_ft": (float(h[0]), float(h.mean()), float(h.min())),
@@ -181,8 +190,11 @@ def references(rec: dict[str, Any]) -> dict[str, Any]:
     _, jac = trim_point(rec["flight"].altitude_ft)
     out: dict[str, Any] = {"jac": jac, "K_jac": {}, "K_id": {}}
     try:
-        fit = identify(rec["X"], rec["U"], float(rec["t"][1] - rec["t"][0]))
-        A_id, B_id = fit.A, fit.B
+        point = rec["point"]
+        rows = kinematic_rows(paper_coordinates(point).vt0_mps, point.gamma_deg, m=jac.b.shape[1])
+        X, U = rec["X_raw"], rec["U_raw"]
+        fit = identify_through_integrators(X, U, point.dt, rows, rec["scheme"])
+        A_id, B_id = fit.model.A, fit.model.B
     except AftcError:
         A_id = B_id = None
     for r in R_VALUES:

@@ -511,12 +511,12 @@ def _height_like(mode: dict[str, Any], height_index: int | None) -> bool:
     return height_index is not None and int(np.argmax(vec)) == height_index
 
 
-def _real_pair(a: dict[str, Any], b: dict[str, Any]) -> dict[str, Any]:
+def _real_pair(a: dict[str, Any], b: dict[str, Any], kind: str = "phugoid") -> dict[str, Any]:
     l1, l2 = a["eigenvalues"][0].real, b["eigenvalues"][0].real
     prod = l1 * l2
     wn = math.sqrt(abs(prod))
     return {
-        "kind": "phugoid (real)",
+        "kind": f"{kind} (real)",
         "eigenvalues": [complex(l1, 0.0), complex(l2, 0.0)],
         "wn_rad_s": wn,
         "zeta": float(-(l1 + l2) / (2.0 * wn)) if wn > 0.0 else None,
@@ -533,8 +533,10 @@ def classify_longitudinal_modes(
     """Name the short-period and phugoid modes (plus height and other real modes).
 
     Short period: the oscillatory pair of highest wn; phugoid: the oscillatory pair of lowest wn
-    (when there are two or more).  With a single oscillatory pair the phugoid is taken as split:
-    the two real roots of smallest |lambda| (height mode excluded) form "phugoid (real)".
+    (when there are two or more).  With a single oscillatory pair, the other mode is split into
+    two real roots (height mode excluded): if the pair is faster than every real root it is the
+    short period and the two smallest real roots form "phugoid (real)"; otherwise (an overdamped
+    short period, as on F4N) it is the phugoid and the two largest form "short_period (real)".
     The height mode is a real root whose eigenvector is largest in the ``height_index`` state
     (default "auto": the last state when n == 5, the paper's dh; None disables it).
     Returns {"short_period", "phugoid", "height", "other"} (the first three may be None).
@@ -553,11 +555,14 @@ def classify_longitudinal_modes(
     short = osc[-1] if osc else None
     if len(osc) >= 2:
         phugoid, rest = osc[0], osc[1:-1] + real
+    elif len(real) >= 2 and short is not None and _wn(short) < _wn(real[-1]):
+        phugoid, short, rest = short, _real_pair(real[-1], real[-2], "short_period"), real[:-2]
     elif len(real) >= 2:
         phugoid, rest = _real_pair(real[0], real[1]), real[2:]
     else:
         phugoid, rest = None, real
-    for md in [short, phugoid, height, *rest, *(phugoid or {}).get("modes", [])]:
+    parts = [*(phugoid or {}).get("modes", []), *(short or {}).get("modes", [])]
+    for md in [short, phugoid, height, *rest, *parts]:
         if md is not None:
             md.pop("eigenvector", None)
     return {"short_period": short, "phugoid": phugoid, "height": height, "other": rest}

@@ -23,6 +23,7 @@ Parameter confidence intervals come from the least-squares covariance ``s^2 (J^T
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -272,11 +273,12 @@ def identify_through_integrators(
     rows = scheme_regressors(X, U, dt, scheme, episodes)
     theta = np.zeros((n, n + m + 1))
     std = np.zeros_like(theta)
-    blocks = []
+    blocks, conds = [], []
     for i in DYNAMIC_ROWS:
         Z, y = rows.regressors[i], rows.targets[i]
         col = np.sqrt(np.mean(Z**2, axis=0))
         col = np.where(col > 0.0, col, 1.0)
+        conds.append(float(np.linalg.cond(Z / col)))
         sol, *_ = np.linalg.lstsq(Z / col, y, rcond=None)
         theta[i] = sol / col
         res = y - Z @ theta[i]
@@ -290,6 +292,7 @@ def identify_through_integrators(
     free[list(DYNAMIC_ROWS)] = True
     A, B, c = theta[:, :n], theta[:, n : n + m], theta[:, -1]
     model = _scheme_model(start, (A, B, c), X, U, dt, scheme, episodes, rows.frames)
+    model = dataclasses.replace(model, condition_number=max(conds))
     energy = {u: float(np.sum(U[:, j] ** 2) * dt) for j, u in enumerate(start.input_names)}
     rms = {u: float(np.sqrt(np.mean(U[:, j] ** 2))) for j, u in enumerate(start.input_names)}
     cov_all = sla.block_diag(*blocks)

@@ -254,6 +254,19 @@ def test_split_phugoid_is_reported_as_two_real_roots() -> None:
     assert sorted(z.real for z in plain["phugoid"]["eigenvalues"]) == pytest.approx([-0.05, 0.0])
 
 
+def test_an_overdamped_short_period_is_not_taken_for_a_phugoid() -> None:
+    # F4N at its default approach: short period two real roots, phugoid oscillatory
+    from aftc_jsb.plant.linearize import jacobian
+    from aftc_jsb.plant.trim import trim
+
+    A = jacobian(trim("F4N")).a
+    cls = classify_longitudinal_modes(A)
+    sp, ph = cls["short_period"], cls["phugoid"]
+    assert sp["kind"] == "short_period (real)" and ph["kind"] == "oscillatory"
+    assert min(abs(z) for z in sp["eigenvalues"]) > ph["wn_rad_s"]
+    assert abs(cls["height"]["eigenvalues"][0]) < 0.01 and cls["other"] == []
+
+
 def test_compare_eigenvalues_matches_by_assignment() -> None:
     ref = np.diag([-1.0, -2.0, -3.0, 0.0])
     perm = np.diag([-3.03, 0.001, -1.01, -2.02])
