@@ -170,7 +170,12 @@ def _identify_into(
     comparison = compare_eigenvalues(jac.a, ident.a)
     write_json_atomic(
         out / "identification.json",
-        {**_identification_report(jac, ident, fit, comparison), "structured": sfit.report()},
+        {
+            **_identification_report(jac, ident, fit, comparison),
+            "structured": sfit.report(),
+            "integrators": streams.integrators().to_dict(),
+            "throttle_input": streams.metadata.get("thrust_input", {}).get("note", "lever"),
+        },
     )
     _identification_figure(point, jac, ident, out / "identification.png")
     return IdentifyResult(out, point, jac, ident, fit, comparison, streams, structured_fit=sfit)
