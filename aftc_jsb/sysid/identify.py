@@ -382,6 +382,12 @@ def _fit_stats(
     keep = np.ones(X.shape[0] - 1, dtype=bool) if keep is None else keep
     inc = (X[1:] - X[:-1])[keep]
     res = (X[1:] - (X[:-1] @ Phi.T + U[:-1] @ Gamma.T + cd))[keep]
+    return residual_stats(res, inc)
+
+
+def residual_stats(res: np.ndarray, inc: np.ndarray) -> tuple[tuple[float, ...], ...]:
+    """Per state: RMS of the one-step residuals ``res``, their ratio to the RMS of the
+    increments ``inc`` (normalised residual) and R^2 of the increments."""
     rms = np.sqrt(np.mean(res**2, axis=0))
     inc_rms = np.sqrt(np.mean(inc**2, axis=0))
     ss_tot = np.sum((inc - inc.mean(axis=0)) ** 2, axis=0)

@@ -23,7 +23,6 @@ Parameter confidence intervals come from the least-squares covariance ``s^2 (J^T
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -33,7 +32,13 @@ import numpy as np
 import scipy.linalg as sla
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.sysid.identify import IdentifiedModel, _fit_stats, identify, same_episode
+from aftc_jsb.sysid.identify import (
+    IdentifiedModel,
+    _fit_stats,
+    identify,
+    residual_stats,
+    same_episode,
+)
 from aftc_jsb.sysid.integration import IntegratorScheme, scheme_one_step, scheme_regressors
 
 DYNAMIC_ROWS = (0, 1, 2)  # dv, dalpha, dq: fitted
@@ -215,39 +220,42 @@ def identify_structured(
     cov = float(res @ res) / dof * np.linalg.pinv(JtJ)
     std = np.zeros((n, n + m + 1))
     std[free[:n]] = np.sqrt(np.clip(np.diag(cov), 0.0, None))
-    model = _model(start, A, B, c, X, U, dt, keep)
-    energy = {u: float(np.sum(U[:, j] ** 2) * dt) for j, u in enumerate(start.input_names)}
-    rms = {u: float(np.sqrt(np.mean(U[:, j] ** 2))) for j, u in enumerate(start.input_names)}
+    stats = _fit_stats(X, U, A, B, c, dt, keep)
+    model = _record(
+        start, (A, B, c), stats, method="structured (kinematic rows imposed, ZOH Gauss-Newton)"
+    )
     imposed_rows = tuple(sorted(imposed))
-    return StructuredFit(model, imposed_rows, std, cov, free[:n], iterations, energy, rms)
+    return StructuredFit(
+        model, imposed_rows, std, cov, free[:n], iterations, *_excitation(U, dt, start)
+    )
 
 
-def _model(
+def _excitation(
+    U: np.ndarray, dt: float, start: IdentifiedModel
+) -> tuple[dict[str, float], dict[str, float]]:
+    """Per input: energy (sum u^2 dt) and RMS."""
+    names = start.input_names
+    energy = {u: float(np.sum(U[:, j] ** 2) * dt) for j, u in enumerate(names)}
+    return energy, {u: float(np.sqrt(np.mean(U[:, j] ** 2))) for j, u in enumerate(names)}
+
+
+def _record(
     start: IdentifiedModel,
-    A: np.ndarray,
-    B: np.ndarray,
-    c: np.ndarray,
-    X: np.ndarray,
-    U: np.ndarray,
-    dt: float,
-    keep: np.ndarray,
+    model: tuple[np.ndarray, np.ndarray, np.ndarray],
+    stats: tuple[tuple[float, ...], ...],
+    **updates: Any,
 ) -> IdentifiedModel:
-    """The unstructured fit's record with the structured A, B, c and their fit statistics."""
-    rms, norm, r2 = _fit_stats(X, U, A, B, c, dt, keep)
-    lam = np.linalg.eigvals(A)
+    """The unstructured fit's record with another (A, B, c), its fit statistics and ``updates``."""
+    lam = np.linalg.eigvals(model[0])
     lam = lam[np.lexsort((-lam.imag, -np.abs(lam)))]
     fields = {k: getattr(start, k) for k in start.__dataclass_fields__}
-    for key, value in (("A", A), ("B", B), ("c", c)):
+    for key, value in zip(("A", "B", "c"), model, strict=True):
         frozen = np.array(value, dtype=float)
         frozen.flags.writeable = False
         fields[key] = frozen
-    fields.update(
-        method="structured (kinematic rows imposed, ZOH Gauss-Newton)",
-        residual_rms=rms,
-        normalized_residual=norm,
-        r2=r2,
-        eigenvalues=tuple(complex(z) for z in lam),
-    )
+    rms, norm, r2 = stats
+    fields.update(residual_rms=rms, normalized_residual=norm, r2=r2,
+                  eigenvalues=tuple(complex(z) for z in lam), **updates)  # fmt: skip
     return IdentifiedModel(**fields)
 
 
@@ -291,49 +299,18 @@ def identify_through_integrators(
     free = np.zeros_like(theta, dtype=bool)
     free[list(DYNAMIC_ROWS)] = True
     A, B, c = theta[:, :n], theta[:, n : n + m], theta[:, -1]
-    model = _scheme_model(start, (A, B, c), X, U, dt, scheme, episodes, rows.frames)
-    model = dataclasses.replace(model, condition_number=max(conds))
-    energy = {u: float(np.sum(U[:, j] ** 2) * dt) for j, u in enumerate(start.input_names)}
-    rms = {u: float(np.sqrt(np.mean(U[:, j] ** 2))) for j, u in enumerate(start.input_names)}
-    cov_all = sla.block_diag(*blocks)
-    return StructuredFit(model, tuple(sorted(imposed)), std, cov_all, free, 0, energy, rms)
-
-
-def _scheme_model(
-    start: IdentifiedModel,
-    model: tuple[np.ndarray, np.ndarray, np.ndarray],
-    X: np.ndarray,
-    U: np.ndarray,
-    dt: float,
-    scheme: IntegratorScheme,
-    episodes: Any,
-    samples: int,
-) -> IdentifiedModel:
-    """The record of a fit through the integrators: one-step residuals by the same rules."""
-    pred, real, now = scheme_one_step(X, U, dt, scheme, model, episodes)
-    res, inc = real - pred, real - now
-    rms = np.sqrt(np.mean(res**2, axis=0))
-    inc_rms = np.sqrt(np.mean(inc**2, axis=0))
-    ss_tot = np.sum((inc - inc.mean(axis=0)) ** 2, axis=0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        norm = np.where(inc_rms > 0.0, rms / inc_rms, 0.0)
-        r2 = np.where(ss_tot > 0.0, 1.0 - np.sum(res**2, axis=0) / ss_tot, 1.0)
-    A = model[0]
-    lam = np.linalg.eigvals(A)
-    lam = lam[np.lexsort((-lam.imag, -np.abs(lam)))]
-    fields = {k: getattr(start, k) for k in start.__dataclass_fields__}
-    for key, value in zip(("A", "B", "c"), model, strict=True):
-        frozen = np.array(value, dtype=float)
-        frozen.flags.writeable = False
-        fields[key] = frozen
+    pred, real, now = scheme_one_step(X, U, dt, scheme, (A, B, c), episodes)
     names = scheme.to_dict()["names"]
-    fields.update(
+    model = _record(
+        start,
+        (A, B, c),
+        residual_stats(real - pred, real - now),
         method=f"structured through JSBSim's integrators ({names['translational_rate']} "
         f"velocity, {names['rotational_rate']} rates; kinematic rows imposed)",
-        residual_rms=tuple(map(float, rms)),
-        normalized_residual=tuple(map(float, norm)),
-        r2=tuple(map(float, r2)),
-        n_samples=samples,
-        eigenvalues=tuple(complex(z) for z in lam),
+        n_samples=rows.frames,
+        condition_number=max(conds),
     )
-    return IdentifiedModel(**fields)
+    cov_all = sla.block_diag(*blocks)
+    return StructuredFit(
+        model, tuple(sorted(imposed)), std, cov_all, free, 0, *_excitation(U, dt, start)
+    )
