@@ -375,13 +375,15 @@ def _add_identify_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     )
     _add_episode_options(p)
     p.add_argument("--seed", type=int, default=0, help="excitation seed (episode i: seed + i)")
-    p.add_argument(
+    fit = p.add_mutually_exclusive_group()
+    fit.add_argument(
         "--unstructured",
         action="store_true",
         help="write the free fit (every row fitted as a zero-order hold) as the identified model "
         "instead of the structured one (kinematic rows imposed, dynamic rows through JSBSim's "
         "integrators); both are reported in identification.json",
     )
+    fit.add_argument("--structured", action="store_true", help=argparse.SUPPRESS)  # the default
     p.add_argument("--out", required=True, help="output folder (a model bundle)")
     p.set_defaults(func=cmd_identify)
 
@@ -447,8 +449,9 @@ def _add_pipeline_parser(sub: Any, common: argparse.ArgumentParser) -> None:
 
 
 def _add_episode_options(p: argparse.ArgumentParser) -> None:
-    """--episode-s and --one-flight, shared by identify and pipeline."""
-    p.add_argument(
+    """--episode-s and --one-flight (exclusive), shared by identify and pipeline."""
+    group = p.add_mutually_exclusive_group()
+    group.add_argument(
         "--episode-s",
         type=float,
         default=DEFAULT_EPISODE_S,
@@ -456,7 +459,7 @@ def _add_episode_options(p: argparse.ArgumentParser) -> None:
         f"with its own seed and twin (default {DEFAULT_EPISODE_S:g} s, about 300 ft of descent "
         "on cvf)",
     )
-    p.add_argument(
+    group.add_argument(
         "--one-flight", action="store_true", help="log --duration as one flight, no episodes"
     )
 

@@ -54,6 +54,25 @@ def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, needle) ->
     assert not out.exists()
 
 
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (
+            ("--episode-s", "10", "--one-flight"),
+            "--one-flight: not allowed with argument --episode-s",
+        ),
+        (
+            ("--structured", "--unstructured"),
+            "--unstructured: not allowed with argument --structured",
+        ),
+    ],
+)
+def test_identify_refuses_options_that_disagree(tmp_path, args, needle) -> None:  # noqa: ANN001
+    res = run_cli("identify", *args, "--out", str(tmp_path / "b"))
+    assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr
+    assert not (tmp_path / "b").exists()
+
+
 def test_run_with_a_law_from_a_file(tmp_path, shipped_bundle) -> None:
     from aftc_jsb.scenario.parse import scenarios_dir
 
