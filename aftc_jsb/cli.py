@@ -84,6 +84,14 @@ def _print_identification(res: IdentifyResult) -> None:
         f"alpha {p.alpha_deg:.2f} deg"
     )
     print(f"streams: {len(res.streams.frame)} frames ({res.streams.termination})")
+    ep = res.streams.metadata.get("episodes")
+    if ep:
+        low, high = ep["altitude_band_ft"]
+        print(
+            f"  {ep['flown']} episodes of {ep['frames_each'] * p.dt:g} s from the trim point, "
+            f"altitude {low:+.0f} to {high:+.0f} ft from it"
+        )
+    print(f"identified: {res.fit.method}")
     print("eigenvalues (Jacobian -> identified, relative error):")
     for pair in res.eigen_comparison["pairs"]:
         print(f"  {pair['ref']:.4f} -> {pair['id']:.4f}   {pair['rel_error']:.2%}")
