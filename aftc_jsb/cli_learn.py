@@ -71,11 +71,12 @@ def cmd_learn(args: argparse.Namespace) -> int:
     return 0
 
 
-def _integral_arg(text: str | None, states: list[str]) -> tuple[str, ...]:
-    """``--integral dh[,dv]``: the states to integrate, in state order (() without it)."""
-    if not text:
+def _integral_arg(texts: list[str] | str | None, states: list[str]) -> tuple[str, ...]:
+    """``--integral dh[,dv]`` (repeatable): the states to integrate, in state order (())."""
+    if not texts:
         return ()
-    names = [s.strip() for s in text.split(",") if s.strip()]
+    texts = [texts] if isinstance(texts, str) else texts
+    names = [s.strip() for text in texts for s in text.split(",") if s.strip()]
     for s in names:
         if s not in states:
             raise AftcError(
@@ -121,7 +122,9 @@ def add_learn_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     p.add_argument("--q", help="Q: a number (times I) or a comma-separated diagonal (default 10)")
     p.add_argument("--r", help="R: a number (times I) or a comma-separated diagonal (default 1)")
     p.add_argument(
-        "--integral", help="integral action: states to integrate, e.g. dh (K_t of [x; z])"
+        "--integral",
+        action="append",
+        help="integral action: states to integrate, e.g. dh or dv,dh; repeatable (K_t of [x; z])",
     )
     p.add_argument(
         "--integral-weight",

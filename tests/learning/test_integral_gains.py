@@ -92,6 +92,17 @@ def test_learn_cli_learns_the_augmented_gain(tmp_path: Path, capsys) -> None:  #
     assert "relative difference" in capsys.readouterr().out  # vs the augmented Jacobian CARE
 
 
+def test_learn_cli_integral_repeated_or_listed_is_the_same(tmp_path: Path) -> None:
+    streams = str(bundle_dir() / "streams")
+    outs = [tmp_path / "a.json", tmp_path / "b.json"]
+    assert main(["learn", "--streams", streams, "--integral", "dv", "--integral", "dh",
+                 "--out", str(outs[0])]) == 0  # fmt: skip
+    assert main(["learn", "--streams", streams, "--integral", "dh,dv", "--out", str(outs[1])]) == 0
+    a, b = (json.loads(p.read_text()) for p in outs)
+    assert a["provenance"]["integral_action"]["integrated"] == ["dv", "dh"]
+    assert a["K"] == b["K"] and np.array(a["K"]).shape == (3, 7)
+
+
 @pytest.mark.parametrize(
     ("args", "needle"),
     [
