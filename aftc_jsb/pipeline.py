@@ -122,7 +122,7 @@ def trim_and_identify(
         learned = []
         for request in gains:
             Q, Rs, integral = (*request, ())[:3]  # (Q, Rs) or (Q, Rs, integral)
-            learned += learn_bundle_gains(stage, Q, list(Rs), integral=tuple(integral))
+            learned += learn_bundle_gains(stage, Q, list(Rs), integral=tuple(integral), as_dir=out)
     return dataclasses.replace(
         res, directory=out, gains=tuple(out / p.relative_to(stage) for p in learned)
     )
@@ -428,14 +428,18 @@ def learn_bundle_gains(
     Rs: list[np.ndarray],
     method: str = "vi",
     integral: tuple[str, ...] = (),
+    as_dir: str | Path | None = None,
 ) -> list[Path]:
     """Learn and save K_t for each R (same Q) into the bundle's ``gains/``; ``integral``: the
-    augmented K_t with integral action on those states (Q on xi = [x; z])."""
+    augmented K_t with integral action on those states (Q on xi = [x; z]). ``as_dir``: the
+    bundle's final folder, recorded as the streams' place (a bundle built in a staging
+    folder)."""
     bundle = bnd.ModelBundle.open(directory)
     paths = []
     for R in Rs:
         streams = bundle.directory / bnd.STREAMS_DIR
         result = learn_gain(streams, Q, R, method=method, integral=integral)
+        result.provenance["streams"] = str(Path(as_dir or directory) / bnd.STREAMS_DIR)
         paths.append(bnd.save_gain(result, bundle.gain_path(Q, R, integral)))
     return paths
 
