@@ -131,11 +131,11 @@ def test_shipped_streams_gain_is_near_the_augmented_riccati_gains(shipped: dict)
         errs[which] = relative_gain_error(res.K, care_gain(A_aug, B_aug, res.Q, res.R))
         assert np.linalg.eigvals(A_aug - B_aug @ res.K).real.max() < 0, which
     print(f"augmented gain error: identified {errs['identified']:.4f}, jac {errs['jacobian']:.4f}")
-    # measured: 1.26 % vs the identified model's augmented CARE gain, 1.93 % vs the Jacobian's
-    assert errs["identified"] < 0.05 and errs["jacobian"] < 0.05, errs
+    # measured: 0.23 % vs the identified model's augmented CARE gain, 0.25 % vs the Jacobian's
+    assert errs["identified"] < 0.01 and errs["jacobian"] < 0.01, errs
     rec = res.provenance["integral_action"]
     assert rec["units"] == {"int_dh": "m s"} and rec["z_quadrature"] == "trapezoid"
-    cond = rec["conditioning"]  # measured: 92 (60 without z), z's own content 0.12
+    cond = rec["conditioning"]  # measured: 104 (54 without z), z's own content 0.085
     assert cond["condition_number"] < 1e3 and cond["z_residual_min_sv"] > 0.05, cond
     # the data show z' = dh (up to the smooth window's (pi/48)^2/3 = 1.4e-3 scale bias)
     assert rec["implied_integrator"]["z_row_error"] < 0.01

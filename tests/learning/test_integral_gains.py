@@ -24,11 +24,11 @@ Q_AUG = np.diag([10.0] * 5 + [1.0])
 
 
 @pytest.mark.parametrize("r", [1.0, 0.01])
-def test_the_shipped_integral_gain_is_within_5_percent_of_the_augmented_riccati_gain(
+def test_the_shipped_integral_gain_is_within_1_percent_of_the_augmented_riccati_gain(
     r: float,
 ) -> None:
     """K_t of [x; z] learned from the shipped streams against scipy's CARE on the augmented
-    identified model ([[A, 0], [C, 0]], [[B], [0]]): 1.26 % (R = I), 0.88 % (R = 0.01 I)."""
+    identified model ([[A, 0], [C, 0]], [[B], [0]]): 0.23 % (R = I), 0.27 % (R = 0.01 I)."""
     bundle = ModelBundle.open(bundle_dir())
     R = r * np.eye(3)
     learned = bundle.gain(Q_AUG, R, ("dh",))
@@ -37,7 +37,7 @@ def test_the_shipped_integral_gain_is_within_5_percent_of_the_augmented_riccati_
     A, B = augmented_model(model.a, model.b, ("dh",))
     P = sla.solve_continuous_are(A, B, Q_AUG, R)
     K = np.linalg.solve(R, B.T @ P)
-    assert np.linalg.norm(learned.K - K) / np.linalg.norm(K) < 0.05
+    assert np.linalg.norm(learned.K - K) / np.linalg.norm(K) < 0.01
     assert np.linalg.eigvals(A - B @ learned.K).real.max() < 0.0
     K_x, K_z = split_gain(learned)
     assert K_x.shape == (3, 5) and K_z.shape == (3, 1)

@@ -122,3 +122,17 @@ def test_thrust_equivalent_throttle_is_linear_in_jsbsim_thrust(cvf_trim) -> None
         ratios["lever"].append(dT / (f["u_dp"] - f["uref_dp"]).iloc[-1])
     spread = {k: abs(a / b - 1.0) for k, (a, b) in ratios.items()}
     assert spread["thrust-equivalent"] < 0.03 and spread["lever"] > 0.08
+
+
+@pytest.mark.parametrize("r", [1.0, 0.01])
+def test_the_shipped_k_t_is_within_1_percent_of_the_jacobians_riccati_gain(
+    r, shipped_bundle
+) -> None:  # noqa: ANN001
+    from aftc_jsb.learning.bundle import ModelBundle
+
+    bundle = ModelBundle.open(shipped_bundle)
+    jac = bundle.linear_model("jacobian")
+    R = r * np.eye(3)
+    K = bundle.gain(Q10, R).K
+    assert relative_gain_error(K, model_based_gain(jac.a, jac.b, Q10, R)[0]) < 0.01
+    assert np.linalg.eigvals(jac.a - jac.b @ K).real.max() < 0.0
