@@ -35,7 +35,8 @@ from aftc_jsb.sysid.episodes import (
     plan_episodes,
 )
 from aftc_jsb.sysid.excitation import ExcitationSpec, MultisineSpec, generate
-from aftc_jsb.sysid.identify import IdentifiedModel, compare_eigenvalues, identify
+from aftc_jsb.sysid.identify import IdentifiedModel, identify
+from aftc_jsb.sysid.modes import compare_eigenvalues
 from aftc_jsb.sysid.streams import PARQUET_RECORD, Streams, check_length, collect
 from aftc_jsb.sysid.streams import load as load_streams
 from aftc_jsb.sysid.streams import save as save_streams
@@ -263,7 +264,7 @@ def identified_model(fit: IdentifiedModel, point: TrimPoint, streams: Streams) -
 
 
 def _identification_report(jac, ident, fit, comparison) -> dict[str, Any]:  # noqa: ANN001
-    from aftc_jsb.sysid.identify import classify_longitudinal_modes
+    from aftc_jsb.sysid.modes import classify_longitudinal_modes
 
     def jsonable(v: Any) -> Any:
         if isinstance(v, complex | np.complexfloating):

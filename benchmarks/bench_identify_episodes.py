@@ -22,7 +22,7 @@ from aftc_jsb.pipeline import _learner_settings, collect_streams, fit_streams
 from aftc_jsb.plant.linearize import jacobian
 from aftc_jsb.plant.trim import trim
 from aftc_jsb.sysid.episodes import altitude_band
-from aftc_jsb.sysid.identify import classify_longitudinal_modes, compare_eigenvalues
+from aftc_jsb.sysid.modes import classify_longitudinal_modes, compare_eigenvalues
 
 TOTAL_S = 120.0
 EPISODES = (None, 10.0, 20.0, 30.0)

@@ -14,7 +14,8 @@ from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import relative_gain_error
 from aftc_jsb.pipeline import learn_gain, model_gain_for, trim_and_identify
 from aftc_jsb.resources import bundle_dir
-from aftc_jsb.sysid.identify import classify_longitudinal_modes, identify
+from aftc_jsb.sysid.identify import identify
+from aftc_jsb.sysid.modes import classify_longitudinal_modes
 
 
 @pytest.fixture(scope="module")

@@ -40,6 +40,7 @@ from aftc_jsb.sysid.identify import (
     same_episode,
 )
 from aftc_jsb.sysid.integration import IntegratorScheme, scheme_one_step, scheme_regressors
+from aftc_jsb.sysid.modes import sorted_eigenvalues
 
 DYNAMIC_ROWS = (0, 1, 2)  # dv, dalpha, dq: fitted
 THETA_ROW, H_ROW = 3, 4  # imposed
@@ -246,8 +247,7 @@ def _record(
     **updates: Any,
 ) -> IdentifiedModel:
     """The unstructured fit's record with another (A, B, c), its fit statistics and ``updates``."""
-    lam = np.linalg.eigvals(model[0])
-    lam = lam[np.lexsort((-lam.imag, -np.abs(lam)))]
+    lam = sorted_eigenvalues(model[0])
     fields = {k: getattr(start, k) for k in start.__dataclass_fields__}
     for key, value in zip(("A", "B", "c"), model, strict=True):
         frozen = np.array(value, dtype=float)
