@@ -14,6 +14,7 @@ from pathlib import Path
 import jsbsim
 import numpy as np
 import pytest
+from patched_scenarios import patched_scenario
 from scipy.integrate import cumulative_trapezoid
 
 from aftc_jsb.errors import AftcError
@@ -33,22 +34,12 @@ def bundle(shipped_bundle) -> ModelBundle:  # noqa: ANN001
     return ModelBundle.open(shipped_bundle)
 
 
-def _scenario(name: str, **patch) -> object:  # noqa: ANN003
-    raw = tomllib.loads((scenarios_dir() / f"{name}.toml").read_text())
-    for section, values in patch.items():
-        if isinstance(values, dict):
-            raw[section] = {**raw.get(section, {}), **values}
-        else:
-            raw[section] = values
-    return parse_scenario(raw, default_name=name)
-
-
 def test_the_compiled_integrator_equals_the_reference_class_frame_by_frame(
     bundle: ModelBundle,
 ) -> None:
     """paper-fig-slow with integral action on the linear plant (faults, G(x), the R switch):
     the compiled frame's z, x and k5_hat against law.AdaptiveLaw stepped in plain Python."""
-    sc = _scenario("paper-fig-slow", duration_s=20.0, law={"integral": ["dh"]})
+    sc = patched_scenario("paper-fig-slow", duration_s=20.0, law={"integral": ["dh"]})
     res = run(sc, plant="linear", bundle=bundle)
     assert res.terminations["linear"] == "completed"
     model = bundle.linear_model("identified")
@@ -78,7 +69,7 @@ def test_the_compiled_integrator_equals_the_reference_class_frame_by_frame(
 
 def test_z_is_the_trapezoid_of_the_logged_dh_from_zero_on_both_plants(bundle: ModelBundle) -> None:
     """z = int dh dt from 0 at t = 0, by the trapezoid over the frames (the learner's z)."""
-    res = run(_scenario("lqr-integral", duration_s=10.0), plant="both", bundle=bundle)
+    res = run(patched_scenario("lqr-integral", duration_s=10.0), plant="both", bundle=bundle)
     t = res.log.t.to_numpy()
     for p in ("6dof", "linear"):
         z = res.log[f"{p}.z_int_dh"].to_numpy()
@@ -96,7 +87,7 @@ def test_a_python_law_with_integral_action_reproduces_the_compiled_builtin(
     """run(law=make_law): the reference classes' integrator through the same loop (the linear
     plant to rounding, the 6-DOF to 1e-5 of each signal's peak; paper-fig-slow with integral
     action leaves the 6-DOF's envelope at 5.3 s, so there the linear plant only)."""
-    sc = _scenario(name, duration_s=16.0, law={"integral": ["dh"]})
+    sc = patched_scenario(name, duration_s=16.0, law={"integral": ["dh"]})
     builtin = run(sc, plant=plant, bundle=bundle)
     external = run(sc, plant=plant, bundle=bundle, law=make_law)
     assert builtin.terminations == external.terminations
@@ -112,7 +103,7 @@ def test_a_python_law_with_integral_action_reproduces_the_compiled_builtin(
 def test_the_anti_windup_guard_holds_z_over_a_saturated_frame(bundle: ModelBundle) -> None:
     """paper-fig-guarded-integral on the linear plant: z_k - z_k-1 is the trapezoid of dh
     over the frame, or 0 when frame k-1 saturated (est_frozen); the reference class too."""
-    sc = _scenario("paper-fig-guarded-integral", duration_s=20.0)
+    sc = patched_scenario("paper-fig-guarded-integral", duration_s=20.0)
     log = run(sc, plant="linear", bundle=bundle).log
     z, dh = log["linear.z_int_dh"].to_numpy(), log["linear.x_dh"].to_numpy()
     held = log["linear.est_frozen"].to_numpy()[:-1] > 0.5
@@ -201,7 +192,7 @@ def _copy(bundle: ModelBundle, tmp_path: Path) -> Path:
 
 def test_a_gain_whose_integrated_states_disagree_is_refused(bundle, tmp_path) -> None:  # noqa: ANN001
     copy = _copy(bundle, tmp_path)
-    sc = _scenario("lqr-integral", duration_s=1.0)
+    sc = patched_scenario("lqr-integral", duration_s=1.0)
     path = ModelBundle.open(copy).gain_path(sc.law.gain_weight(), np.array(sc.law.R), ("dh",))
     assert path.name == "K_t_Q10_R1_int_dh.json"
     data = json.loads(path.read_text())
@@ -214,7 +205,7 @@ def test_a_gain_whose_integrated_states_disagree_is_refused(bundle, tmp_path) ->
 
 def test_a_gain_of_the_wrong_width_for_the_scenario_is_refused_naming_it(bundle, tmp_path) -> None:  # noqa: ANN001
     copy = _copy(bundle, tmp_path)
-    sc = _scenario("lqr-integral", duration_s=1.0)
+    sc = patched_scenario("lqr-integral", duration_s=1.0)
     path = ModelBundle.open(copy).gain_path(sc.law.gain_weight(), np.array(sc.law.R), ("dh",))
     data = json.loads(path.read_text())
     data["K"] = np.ones((3, 5)).tolist()

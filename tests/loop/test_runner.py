@@ -7,6 +7,7 @@ import tomllib
 
 import numpy as np
 import pytest
+from patched_scenarios import patched_scenario
 from scipy.signal import cont2discrete
 
 from aftc_jsb.errors import AftcError
@@ -21,18 +22,8 @@ def bundle(shipped_bundle) -> ModelBundle:
     return ModelBundle.open(shipped_bundle)
 
 
-def _scenario(name: str, **patch) -> object:  # noqa: ANN003
-    raw = tomllib.loads((scenarios_dir() / f"{name}.toml").read_text())
-    for section, values in patch.items():
-        if isinstance(values, dict):
-            raw[section] = {**raw.get(section, {}), **values}
-        else:
-            raw[section] = values
-    return parse_scenario(raw, default_name=name)
-
-
 def test_linear_lqr_equals_the_exact_sampled_data_solution(bundle: ModelBundle) -> None:
-    sc = _scenario("lqr-baseline", duration_s=10.0)
+    sc = patched_scenario("lqr-baseline", duration_s=10.0)
     res = run(sc, plant="linear", bundle=bundle)
     model = bundle.linear_model("identified")
     K = bundle.gain(np.array(sc.law.Q), np.array(sc.law.R)).K
@@ -57,7 +48,7 @@ def test_nominal_converges_on_the_linear_plant_with_bounded_estimates(bundle) ->
 
 
 def test_fixed_lqr_on_the_6dof_recovers_x0_within_5_percent_in_30_s(bundle) -> None:  # noqa: ANN001
-    res = run(_scenario("lqr-baseline", duration_s=30.5), plant="6dof", bundle=bundle)
+    res = run(patched_scenario("lqr-baseline", duration_s=30.5), plant="6dof", bundle=bundle)
     X = res.log[[c for c in res.log.columns if c.startswith("6dof.x_")]].to_numpy()
     assert res.terminations["6dof"] == "completed"
     assert np.allclose(X[0], load_scenario("lqr-baseline").x0, atol=1e-9)  # set physically
@@ -65,7 +56,7 @@ def test_fixed_lqr_on_the_6dof_recovers_x0_within_5_percent_in_30_s(bundle) -> N
 
 
 def test_ground_contact_stops_with_a_complete_log_and_summary(bundle, tmp_path) -> None:  # noqa: ANN001
-    sc = _scenario("nominal", duration_s=200.0)
+    sc = patched_scenario("nominal", duration_s=200.0)
     res = run(sc, plant="both", bundle=bundle, envelope=Envelope(min_agl_ft=-1e9))
     assert res.terminations["6dof"].startswith("ground contact")
     assert res.terminations["linear"] == "completed"
@@ -80,14 +71,14 @@ def test_ground_contact_stops_with_a_complete_log_and_summary(bundle, tmp_path) 
 
 
 def test_overflowing_estimates_stop_the_run_with_the_reason(bundle) -> None:  # noqa: ANN001
-    sc = _scenario("nominal", law={"r5": 1e9, "r4": 1e9})
+    sc = patched_scenario("nominal", law={"r5": 1e9, "r4": 1e9})
     res = run(sc, plant="linear", bundle=bundle)
     assert "exceeded" in res.terminations["linear"] or "diverged" in res.terminations["linear"]
     assert res.log["linear.k5_hat"].notna().sum() > 0
 
 
 def test_faults_reach_the_6dof_and_the_linear_plant_on_the_same_frame(bundle) -> None:  # noqa: ANN001
-    res = run(_scenario("fault-outage", duration_s=16.0), plant="both", bundle=bundle)
+    res = run(patched_scenario("fault-outage", duration_s=16.0), plant="both", bundle=bundle)
     onset = round(15.0 / bundle.trim_point.dt)
     rho = res.log["fault.rho_dc"].to_numpy()
     assert rho[onset - 1] == 1.0 and rho[onset] == 0.0
@@ -96,7 +87,7 @@ def test_faults_reach_the_6dof_and_the_linear_plant_on_the_same_frame(bundle) ->
 
 
 def test_matched_disturbance_enters_the_6dof_after_the_fault_layer(bundle) -> None:  # noqa: ANN001
-    sc = _scenario(
+    sc = patched_scenario(
         "nominal", duration_s=2.0, disturbances={"G": ["2.0", "0", "0"]}, law={"kind": "none"}
     )
     res = run(sc, plant="6dof", bundle=bundle)
@@ -126,7 +117,7 @@ def test_compiled_loop_matches_the_reference_law_classes(bundle: ModelBundle) ->
     from aftc_jsb.loop.runner import make_law, resolve_gains
     from aftc_jsb.plant.linear_plant import discretize
 
-    sc = _scenario("paper-fig-slow", duration_s=20.0)
+    sc = patched_scenario("paper-fig-slow", duration_s=20.0)
     res = run(sc, plant="linear", bundle=bundle)
     model = bundle.linear_model("identified")
     plant = discretize(model.a, model.b, bundle.trim_point.dt)
@@ -182,7 +173,7 @@ def test_a_python_law_reproduces_the_compiled_builtin(bundle: ModelBundle, name:
     plants, with faults, G(x), the R switch (paper-fig-slow) and retrim (lqr-baseline)."""
     from aftc_jsb.loop.runner import make_law
 
-    sc = _scenario(name, duration_s=20.0)
+    sc = patched_scenario(name, duration_s=20.0)
     builtin = run(sc, plant="both", bundle=bundle)
     external = run(sc, plant="both", bundle=bundle, law=make_law)
     assert external.info["law"] == "external (Python)"
@@ -206,7 +197,9 @@ def test_a_user_law_variant_runs_through_the_same_loop(bundle: ModelBundle) -> N
     def half_gain(scenario, gains, m):  # noqa: ANN001, ANN202
         return LqrLaw(0.5 * gains.K_t)
 
-    res = run(_scenario("lqr-baseline", duration_s=5.0), plant="both", bundle=bundle, law=half_gain)
+    res = run(
+        patched_scenario("lqr-baseline", duration_s=5.0), plant="both", bundle=bundle, law=half_gain
+    )
     x0 = np.array(load_scenario("lqr-baseline").x0)
     K = bundle.gain(10 * np.eye(5), np.eye(3)).K
     assert np.allclose(
@@ -219,7 +212,7 @@ def test_a_scenario_whose_trim_condition_disagrees_with_its_bundle_is_refused(
     bundle: ModelBundle,
 ) -> None:
     for key, value in (("speed_kt", 150.0), ("altitude_ft", 1000.0), ("gamma_deg", -3.0)):
-        sc = _scenario("fault-loss", aircraft={key: value})
+        sc = patched_scenario("fault-loss", aircraft={key: value})
         with pytest.raises(AftcError, match=rf"aircraft\.{key} = {value:g} vs the bundle's trim"):
             run(sc, plant="linear", bundle=bundle)
 
@@ -236,7 +229,7 @@ def test_a_gain_file_of_the_wrong_shape_or_not_finite_is_refused_naming_the_file
 
     copy = tmp_path / "bundle"
     shutil.copytree(bundle.directory, copy)
-    sc = _scenario("lqr-baseline", duration_s=1.0)
+    sc = patched_scenario("lqr-baseline", duration_s=1.0)
     gain = ModelBundle.open(copy).gain_path(np.array(sc.law.Q), np.array(sc.law.R))
     data = json.loads(gain.read_text())
     data["K"] = K.tolist()
