@@ -12,6 +12,7 @@ from typing import Any
 
 import pandas as pd
 import pytest
+from campaign_specs import write_spec
 
 from aftc_jsb.analysis.campaign import (
     RunProgress,
@@ -25,24 +26,6 @@ from aftc_jsb.analysis.campaign import (
 )
 from aftc_jsb.errors import AftcError
 from aftc_jsb.scenario.parse import scenarios_dir
-
-
-def _toml_value(v: Any) -> str:
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + " }"
-    return json.dumps(v)
-
-
-def write_spec(path: Path, spec: dict[str, Any]) -> Path:
-    """A spec dict as TOML (top-level scalars, then one level of tables with quoted keys)."""
-    lines = [f"{k} = {_toml_value(v)}" for k, v in spec.items() if not isinstance(v, dict)]
-    for table, body in spec.items():
-        if isinstance(body, dict):
-            lines.append(f"[{table}]")
-            lines += [f"{json.dumps(k)} = {_toml_value(v)}" for k, v in body.items()]
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return path
-
 
 # 4 runs on both plants, 5 s each; rho = 1.5 is rejected by the scenario validation.
 FOUR_RUNS: dict[str, Any] = {

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pytest
+from campaign_specs import write_spec
 from scipy.stats import binomtest
 
 from aftc_jsb.analysis.campaign import run_campaign
@@ -29,28 +30,6 @@ from aftc_jsb.analysis.campaign.landing import (
 from aftc_jsb.analysis.campaign.table import LANDING_FIELDS
 from aftc_jsb.carrier.landing import OUTCOMES
 from aftc_jsb.errors import AftcError
-
-
-def toml_value(v: Any) -> str:
-    """A value as TOML (inline tables and arrays, nested)."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, dict):
-        return "{ " + ", ".join(f"{k} = {toml_value(x)}" for k, x in v.items()) + " }"
-    if isinstance(v, list):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    return json.dumps(v)
-
-
-def write_spec(path: Path, spec: dict[str, Any]) -> Path:
-    """Top-level scalars, then one level of tables with quoted keys."""
-    lines = [f"{k} = {toml_value(v)}" for k, v in spec.items() if not isinstance(v, dict)]
-    for table, body in spec.items():
-        if isinstance(body, dict):
-            lines.append(f"[{table}]")
-            lines += [f"{json.dumps(k)} = {toml_value(v)}" for k, v in body.items()]
-    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-    return path
 
 
 def stuck_throttle(value: float) -> list[dict[str, Any]]:
