@@ -13,6 +13,7 @@ from typing import Any, NamedTuple
 import numpy as np
 from scipy.linalg import expm
 
+from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.data import LearningData, learning_data_from_integrals
 from aftc_jsb.learning.riccati import check_plant
 from aftc_jsb.validate import integer, matrix, positive, vector
@@ -60,6 +61,15 @@ def multisine(
     return E
 
 
+def _checked_run(A: Any, B: Any, E: Any, Kb: Any, x0: Any) -> tuple[np.ndarray, ...]:
+    """(A, B, E, Kb, x0) of a synthetic run, checked; Kb and x0 default to zeros."""
+    A, B = check_plant(A, B)
+    n, m = B.shape
+    E = matrix("E", E, (None, m))
+    Kb = np.zeros((m, n)) if Kb is None else matrix("Kb", Kb, (m, n))
+    return A, B, E, Kb, np.zeros(n) if x0 is None else vector("x0", x0, n)
+
+
 def zoh_simulate(
     A: Any,
     B: Any,
@@ -71,10 +81,8 @@ def zoh_simulate(
     x0: Any = None,
 ) -> SyntheticStreams:
     """Exact ZOH simulation of x' = A x + B u + d from x0 (default 0), u_k = E_k - Kb x_k."""
-    A, B = check_plant(A, B)
+    A, B, E, Kb, x = _checked_run(A, B, E, Kb, x0)
     n, m = B.shape
-    E = matrix("E", E, (None, m))
-    Kb = np.zeros((m, n)) if Kb is None else matrix("Kb", Kb, (m, n))
     F = np.zeros((n + m + 1, n + m + 1))
     F[:n, :n], F[:n, n : n + m] = A, B
     if d is not None:
@@ -82,7 +90,6 @@ def zoh_simulate(
     M = expm(F * positive("dt", dt))
     Phi, Gam, Gd = M[:n, :n], M[:n, n : n + m], M[:n, n + m]
     X, U = np.zeros((E.shape[0], n)), np.zeros_like(E)
-    x = np.zeros(n) if x0 is None else vector("x0", x0, n)
     for k in range(E.shape[0]):
         X[k] = x
         U[k] = E[k] - Kb @ x
@@ -176,18 +183,15 @@ def rules_simulate(
     dh by the position rule on its own row; histories start filled with the first frame, as
     JSBSim's do.
     """
-    from aftc_jsb.sysid.integration import IntegratorScheme
+    from aftc_jsb.sysid.integration import PROPERTIES, IntegratorScheme
 
-    A, B = check_plant(A, B)
-    n, m = B.shape
+    A, B, E, Kb, x = _checked_run(A, B, E, Kb, x0)
+    n = A.shape[0]
     if n != 5:
-        raise ValueError("rules_simulate is for the paper's five states")
+        raise AftcError(f"rules_simulate is for the paper's five states, got n = {n}")
     scheme = scheme or IntegratorScheme()
-    beta = {g: scheme.weights(g) for g in scheme.to_dict() if g != "names"}
-    E = matrix("E", E, (None, m))
-    Kb = np.zeros((m, n)) if Kb is None else matrix("Kb", Kb, (m, n))
+    beta = {g: scheme.weights(g) for g in PROPERTIES}
     X, U = np.zeros((E.shape[0], n)), np.zeros_like(E)
-    x = np.zeros(n) if x0 is None else vector("x0", x0, n)
     hist: dict[str, list[float]] = {}
     for k in range(E.shape[0]):
         X[k], U[k] = x, E[k] - Kb @ x
