@@ -334,24 +334,21 @@ THROTTLE_INPUT = "dp"  # the paper's throttle input
 
 
 @njit(cache=True)
-def thrust_equivalent(n2: np.ndarray, idle: np.ndarray, span: np.ndarray, n2norm0: np.ndarray,
-                      norm_per_unit: float) -> float:  # fmt: skip
+def thrust_equivalent(
+    n2: np.ndarray, idle: np.ndarray, span: np.ndarray, mean_sq0: float, slope: float
+) -> float:
     """Throttle deviation (paper units) on the tangent at trim that gives the engines' thrust.
 
     JSBSim's turbine makes ``idle + mil * N2norm^2`` (FGTurbine::Run) with N2 behind the
-    throttle by a rate-limited spool: the mean N2norm^2 over the engines, linearised at trim
-    (``N2norm0``), is the throttle the thrust responds to, exactly linear in thrust.
+    throttle by a rate-limited spool: the mean N2norm^2 over the engines, less its trim value
+    ``mean_sq0``, over the tangent's ``slope`` (:attr:`ThrustInput.slope`), is the throttle
+    the thrust responds to, exactly linear in thrust.
     """
     sq = 0.0
-    sq0 = 0.0
-    mean0 = 0.0
     for i in range(n2.shape[0]):
         r = (n2[i] - idle[i]) / span[i]
         sq += r * r
-        sq0 += n2norm0[i] * n2norm0[i]
-        mean0 += n2norm0[i]
-    count = n2.shape[0]
-    return (sq - sq0) / count / (2.0 * mean0 / count) / norm_per_unit
+    return (sq / n2.shape[0] - mean_sq0) / slope
 
 
 @dataclass(frozen=True)
@@ -364,6 +361,16 @@ class ThrustInput:
     n2_span: tuple[float, ...]
     n2norm0: tuple[float, ...]
     norm_per_unit: float  # throttle norm per paper unit
+
+    @property
+    def mean_sq0(self) -> float:
+        """Mean N2norm^2 over the engines at trim."""
+        return float(np.mean(np.square(self.n2norm0)))
+
+    @property
+    def slope(self) -> float:
+        """d(mean N2norm^2) per paper unit of throttle at trim: 2 mean(N2norm0) norm/unit."""
+        return 2.0 * float(np.mean(self.n2norm0)) * self.norm_per_unit
 
     def describe(self) -> str:
         """One line for the streams' sidecar."""
@@ -400,11 +407,10 @@ class ThrustReader:
         self._n2 = np.zeros(len(self._get))
         self._idle = np.array(spec.n2_idle)
         self._span = np.array(spec.n2_span)
-        self._norm0 = np.array(spec.n2norm0)
+        self._mean_sq0, self._slope = spec.mean_sq0, spec.slope
 
     def read(self) -> float:
         """The thrust-equivalent throttle deviation now, paper units."""
         for i, get in enumerate(self._get):
             self._n2[i] = get()
-        return thrust_equivalent(self._n2, self._idle, self._span, self._norm0,
-                                 self.spec.norm_per_unit)  # fmt: skip
+        return thrust_equivalent(self._n2, self._idle, self._span, self._mean_sq0, self._slope)

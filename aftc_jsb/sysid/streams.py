@@ -61,7 +61,8 @@ PARQUET_RECORD = "parquet"  # sidecar key: {"sha256", "size"} of streams.parquet
 MAX_DURATION_S = 3600.0
 MAX_FRAMES = 432_000
 SIDECAR_KEYS = ("aircraft", "trim_point", "dt", "state_names", "input_names", "units")
-THRUST_PREFIX = "uthr_"  # the thrust-equivalent throttle (and "uthrref_" of the twin)
+THRUST_PREFIX = "uthr_"  # the thrust-equivalent throttle
+THRUST_REF_PREFIX = "uthrref_"  # ... of the unexcited twin
 INTEGRATORS_KEY = "integrators"  # sidecar: JSBSim's integration rules (sysid.integration)
 EXTRA_RAW = ("position/h-agl-ft", "propulsion/engine[0]/n2", "propulsion/engine[0]/thrust-lbs")
 
@@ -155,7 +156,7 @@ class Streams:
 
     def _inputs(self, prefix: str, names: list[str], thrust: bool) -> np.ndarray:
         """Applied inputs (``u_``/``uref_``); the throttle thrust-equivalent if asked and logged."""
-        thr = THRUST_PREFIX if prefix == "u_" else THRUST_PREFIX.rstrip("_") + "ref_"
+        thr = THRUST_PREFIX if prefix == "u_" else THRUST_REF_PREFIX
         cols = [
             f"{thr}{s}" if thrust and f"{thr}{s}" in self.frame.columns else f"{prefix}{s}"
             for s in names
@@ -214,8 +215,7 @@ def collect(
     for s in names:
         frame[f"uref_{s}"] = twin.frame[f"u_{s}"].to_numpy()[:count]
         if f"{THRUST_PREFIX}{s}" in twin.frame.columns:
-            ref = THRUST_PREFIX.rstrip("_") + "ref_"
-            frame[f"{ref}{s}"] = twin.frame[f"{THRUST_PREFIX}{s}"].to_numpy()[:count]
+            frame[f"{THRUST_REF_PREFIX}{s}"] = twin.frame[f"{THRUST_PREFIX}{s}"].to_numpy()[:count]
     meta = {
         **streams.metadata,
         "n_frames": count,
