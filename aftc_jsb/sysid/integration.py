@@ -94,8 +94,9 @@ def _known(code: int, group: str) -> int:
 
 
 def _combine(Y: np.ndarray, k: np.ndarray, beta: np.ndarray) -> np.ndarray:
-    """sum_j beta_j Y[k - j] for the frames ``k``."""
-    return sum(b * Y[k - j] for j, b in enumerate(beta))
+    """sum_j beta_j Y[k - j] for the frames ``k``; before frame 0, frame 0 (JSBSim fills a
+    rule's history with its first derivative)."""
+    return sum(b * Y[np.maximum(k - j, 0)] for j, b in enumerate(beta))
 
 
 @dataclass(frozen=True)
@@ -165,17 +166,12 @@ def learner_streams(
         x, u = X[lo:hi], U[lo:hi]
         k = np.arange(hi - lo)
         gamma = x[:, THETA] - x[:, ALPHA]
-        Xo[lo:hi, Q] = _history_combine(x[:, Q], k, beta)
-        theta = _history_combine(x[:, THETA], k, beta)
+        Xo[lo:hi, Q] = _combine(x[:, Q], k, beta)
+        theta = _combine(x[:, THETA], k, beta)
         Xo[lo:hi, THETA] = theta
         Xo[lo:hi, ALPHA] = theta - gamma
-        Uo[lo:hi] = _history_combine(u, k, beta)
+        Uo[lo:hi] = _combine(u, k, beta)
     return Xo, Uo
-
-
-def _history_combine(Y: np.ndarray, k: np.ndarray, beta: np.ndarray) -> np.ndarray:
-    """sum_j beta_j Y[max(k - j, 0)]: the rule with the first frame repeated before it."""
-    return sum(b * Y[np.maximum(k - j, 0)] for j, b in enumerate(beta))
 
 
 def scheme_one_step(
