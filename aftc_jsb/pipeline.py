@@ -194,7 +194,7 @@ def fit_streams(
     vt0 = paper_coordinates(point).vt0_mps
     rows = kinematic_rows(vt0, point.gamma_deg, m=len(U[0]), path_gamma_deg=point.path_gamma_deg)
     scheme = streams.integrators()
-    sfit = identify_through_integrators(X, U, point.dt, rows, scheme, episodes=episodes, **names)
+    sfit = identify_through_integrators(X, U, point.dt, rows, scheme, episodes=episodes, start=fit)
     return fit, sfit
 
 

@@ -270,11 +270,17 @@ def identify_through_integrators(
     state_names: Sequence[str] | None = None,
     input_names: Sequence[str] | None = None,
     units: dict[str, str] | None = None,
+    start: IdentifiedModel | None = None,
 ) -> StructuredFit:
-    """The dynamic rows by least squares through JSBSim's rules, the others ``imposed``."""
-    start = identify(
-        X, U, dt, episodes=episodes, state_names=state_names, input_names=input_names, units=units
-    )
+    """The dynamic rows by least squares through JSBSim's rules, the others ``imposed``.
+
+    ``start``: the free fit of the same data (:func:`identify`, which also checks their
+    excitation), when the caller has it already."""
+    if start is None:
+        start = identify(
+            X, U, dt, episodes=episodes, state_names=state_names, input_names=input_names,
+            units=units,
+        )  # fmt: skip
     n, m = start.n, start.m
     if sorted(imposed) != [THETA_ROW, H_ROW] or n != 5:
         raise AftcError("identification through the integrators imposes the dtheta and dh rows")
