@@ -15,10 +15,11 @@ from typing import TYPE_CHECKING, Any
 from aftc_jsb import __version__, interrupts
 from aftc_jsb.atomic import prepare_output_dir, prepare_output_file
 from aftc_jsb.cli_learn import add_learn_parser
-from aftc_jsb.errors import AftcError
+from aftc_jsb.errors import AftcError, OutputError
 from aftc_jsb.sysid import DEFAULT_EPISODE_S
 
 if TYPE_CHECKING:
+    from aftc_jsb.loop.outputs import SavedRun
     from aftc_jsb.pipeline import IdentifyResult
     from aftc_jsb.scenario.parse import Scenario
 
@@ -116,8 +117,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         scenario, args.out, plant=args.plant, bundle=bundle, law=law, rate_hz=args.rate_hz,
         rung=args.rung, acmi=args.acmi,
     )  # fmt: skip
-    _print_run(paths)
-    return 0
+    return _print_run(paths)
 
 
 def load_law_factory(spec: str) -> Callable[..., Any]:
@@ -147,7 +147,9 @@ def load_law_factory(spec: str) -> Callable[..., Any]:
     return factory
 
 
-def _print_run(paths: dict[str, Path]) -> None:
+def _print_run(paths: SavedRun) -> int:
+    """Print a written run's headline; its products that were not written go to stderr, one
+    line each. Returns the exit status: 0, or 1 when a product is missing."""
     import json as _json
 
     summary = _json.loads(paths["summary"].read_text())
@@ -166,6 +168,9 @@ def _print_run(paths: dict[str, Path]) -> None:
             print(f"{label} {landing['outcome']}: {landing['reason']}")
             print(f"        {_landing_figures(landing)}")
     print(f"wrote {paths['summary'].parent}")
+    for line in paths.failure_lines():
+        print(f"aftc-jsb: error: {paths['summary'].parent}/{line}", file=sys.stderr)
+    return 0 if paths.complete else 1
 
 
 def _landing_figures(landing: dict[str, Any]) -> str:
@@ -221,21 +226,22 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
     if args.no_run:
         return 0
     bundle = ModelBundle.open(bundle_dir)
+    status = 0
     for sc in scenarios:
         print(f"== {sc.name}: {sc.description}")
         _, paths = run_and_save(sc, out / sc.name, plant=args.plant, bundle=bundle)
-        _print_run(paths)
+        status = max(status, _print_run(paths))
     if not args.no_ladder and first.ship is None:  # the ladder regulates about a trim point
         _pipeline_ladder(scenarios[0], bundle, out / f"ladder-{scenarios[0].name}")
     if not args.no_carrier and first.ship is None:
-        _pipeline_carrier(out / PIPELINE_CARRIER)
-    return 0
+        status = max(status, _pipeline_carrier(out / PIPELINE_CARRIER))
+    return status
 
 
 PIPELINE_CARRIER = "carrier-airwake"  # the reference case, flown with its shipped bundle
 
 
-def _pipeline_carrier(out: Path) -> None:
+def _pipeline_carrier(out: Path) -> int:
     """The paper's application to its end: the carrier approach in the air wake, to the deck
     (its own bundle: the shipped ``data/cvf-carrier``), with a Tacview file."""
     from aftc_jsb.loop.runner import run_and_save
@@ -244,7 +250,7 @@ def _pipeline_carrier(out: Path) -> None:
     sc = load_scenario(PIPELINE_CARRIER)
     print(f"== {sc.name}: {sc.description}")
     _, paths = run_and_save(sc, out, plant="both", acmi=True)  # the linear reference beside
-    _print_run(paths)
+    return _print_run(paths)
 
 
 DEFAULT_PIPELINE_SCENARIOS = ("paper-fig", "paper-fig-slow")
@@ -549,6 +555,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     restore = interrupts.install()
     try:
         return int(args.func(args))
+    except OutputError as exc:  # the work was done; its files could not be written
+        print(f"aftc-jsb: error: {exc}", file=sys.stderr)
+        return 1
     except AftcError as exc:
         print(f"aftc-jsb: error: {exc}", file=sys.stderr)
         return 2

@@ -6,3 +6,9 @@ class AftcError(ValueError):
 
     A subclass of :class:`ValueError`, so code that catches bad values catches it too.
     """
+
+
+class OutputError(AftcError):
+    """Finished work whose files could not be written (a full disk, a folder that went away):
+    one line naming the path; the previous files there are kept. The CLI exits 1: the input
+    was good, the work was done, its outputs are not all there."""

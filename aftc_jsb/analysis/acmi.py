@@ -87,15 +87,34 @@ def _fmt(value: float, decimals: int) -> str:
     return "0" if text in ("-0", "", "-") else text
 
 
-def _text(what: str, value: str, allow_pipe: bool = True) -> str:
-    """A one-line text property, commas escaped with a backslash."""
-    if not isinstance(value, str) or "\n" in value or "\r" in value:
-        raise AftcError(f"{what} must be a one-line string, got {value!r}")
-    if not allow_pipe and "|" in value:
-        raise AftcError(f"{what} must not contain '|' (the event field separator): {value!r}")
-    if "\\" in value:
-        raise AftcError(f"{what} must not contain a backslash: {value!r}")
+# Text is escaped, never refused: the reference defines ``\,`` for a comma inside a property
+# and gives a line-ending backslash the meaning "the line goes on", and an event's fields are
+# separated by ``|`` with no escape of its own. So a ``|`` in event text (``|dalpha| = 6.07 >
+# 6``) is written as U+2223 DIVIDES, which Tacview shows as the same bar, a backslash as U+29F5
+# REVERSE SOLIDUS OPERATOR, and line breaks as " / ".
+TEXT_ESCAPES = {"|": "\u2223", "\\": "\u29f5", "\r\n": " / ", "\n": " / ", "\r": " / "}
+
+
+def escape_text(value: str) -> str:
+    """``value`` as one ACMI text field: separators and line breaks replaced, commas escaped
+    (:data:`TEXT_ESCAPES`).
+
+    Examples
+    --------
+    >>> escape_text("|dalpha| = 6.07 > 6, stop")
+    '\u2223dalpha\u2223 = 6.07 > 6\\\\, stop'
+    """
+    for raw, written in TEXT_ESCAPES.items():
+        value = value.replace(raw, written)
     return value.replace(",", "\\,")
+
+
+def _text(what: str, value: str) -> str:
+    """A text property or event text, escaped (:func:`escape_text`); only a non-string is
+    refused."""
+    if not isinstance(value, str):
+        raise AftcError(f"{what} must be a string, got {type(value).__name__}")
+    return escape_text(value)
 
 
 def _check_object(obj: AcmiObject, n: int) -> dict[str, np.ndarray]:
@@ -131,7 +150,7 @@ def _check_events(events: Sequence[AcmiEvent], ids: set[int], t: np.ndarray) -> 
         if not t[0] <= at <= t[-1]:
             span = f"[{t[0]}, {t[-1]}] s"
             raise AftcError(f"ACMI event at t = {at} s lies outside the recording {span}")
-        _text(f"ACMI event {e.kind!r} text", e.text, allow_pipe=False)
+        _text(f"ACMI event {e.kind!r} text", e.text)
         checked.append(AcmiEvent(at, e.object_id, e.kind, e.text))
     return sorted(checked, key=lambda e: e.t)
 

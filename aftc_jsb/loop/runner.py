@@ -29,7 +29,15 @@ from aftc_jsb.loop.continuous import ATOL, RTOL, ContinuousPlant
 from aftc_jsb.loop.continuous import METHOD as CONTINUOUS_METHOD
 from aftc_jsb.loop.law import AdaptiveLaw, ControlLaw, LqrLaw, NoControl
 from aftc_jsb.loop.layout import PLANT_LINEAR
-from aftc_jsb.loop.outputs import PLANTS, RUN_FILES, RunLog, RunResult, fault_onset, save_run
+from aftc_jsb.loop.outputs import (
+    PLANTS,
+    RUN_FILES,
+    RunLog,
+    RunResult,
+    SavedRun,
+    fault_onset,
+    save_run,
+)
 from aftc_jsb.loop.rungs import CONTINUOUS, SAMPLED, check_rate, same_rate
 from aftc_jsb.loop.schedule import Schedule
 from aftc_jsb.loop.tables import jsbsim_fault_overrides, law_tables
@@ -454,7 +462,7 @@ def run_and_save(
     rate_hz: float | None = None,
     rung: str = SAMPLED,
     acmi: bool = False,
-) -> tuple[RunResult, dict[str, Path]]:
+) -> tuple[RunResult, SavedRun]:
     """Check ``out``, run, write the outputs; a run that stops early still writes everything.
 
     An interrupted run (Ctrl-C, or SIGTERM under

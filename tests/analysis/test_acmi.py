@@ -214,6 +214,19 @@ def test_a_failure_mid_write_leaves_the_previous_file(
     assert [p.name for p in tmp_path.iterdir()] == ["m.acmi"]
 
 
+def test_event_text_with_separators_is_escaped_not_refused(tmp_path: Path) -> None:
+    """A run's stop reason (``|dalpha| = 6.07 > 6``) carries the event separator; it is
+    written with look-alike characters and the file still parses into three event fields."""
+    t, aircraft, ship = make_objects(20)
+    text = "6-DOF: |dalpha| = 6.07 > 6, wave-off\\now\nand then"
+    events = [AcmiEvent(float(t[-1]), 0xA1, "Bookmark", text)]
+    write_acmi(tmp_path / "p.acmi", t, aircraft, [ship], events=events)
+    ((_, kind, obj, got),) = read_acmi(tmp_path / "p.acmi")["events"]
+    assert (kind, obj) == ("Bookmark", 0xA1)
+    assert got == "6-DOF: \u2223dalpha\u2223 = 6.07 > 6, wave-off\u29f5now / and then"
+    assert "|" not in got and "\\" not in got.replace("\\,", "")
+
+
 def test_bad_input_is_one_clear_error(tmp_path: Path) -> None:
     t, aircraft, ship = make_objects(20)
     path = tmp_path / "b.acmi"
@@ -223,7 +236,6 @@ def test_bad_input_is_one_clear_error(tmp_path: Path) -> None:
         (dict(events=[AcmiEvent(0.01, 0xA1, "LandingAt", "x")]), "unknown.*Landed"),
         (dict(events=[AcmiEvent(5.0, 0xA1, "Message", "x")]), "outside the recording"),
         (dict(events=[AcmiEvent(0.01, 0x999, "Message", "x")]), "not recorded"),
-        (dict(events=[AcmiEvent(0.01, 0xA1, "Message", "a|b")]), "must not contain '\\|'"),
         (dict(every=0), "every must be >= 1"),
         (dict(reference_time="yesterday"), "reference_time must be ISO 8601"),
     ]

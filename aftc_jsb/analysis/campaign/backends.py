@@ -102,7 +102,7 @@ def execute_run(task: Task) -> Result:
     """
     from aftc_jsb.analysis.metrics import run_summary
     from aftc_jsb.loop.runner import fault_onset
-    from aftc_jsb.runner import run, save_run
+    from aftc_jsb.runner import run
     from aftc_jsb.scenario.parse import parse_scenario
 
     t0 = time.perf_counter()
@@ -133,10 +133,9 @@ def execute_run(task: Task) -> Result:
         out["landing"] = result.landing
         out["status"] = "ok"
         if log_dir is not None:
-            try:
-                save_run(result, log_dir)
-            except Exception as exc:  # the run itself is fine
-                out["error"] = f"log not saved: {type(exc).__name__}: {one_line(exc)}"
+            out["error"] = _saved_outputs(result, log_dir)
+            if out["error"] is not None:  # flown, but its folder is not the whole set
+                out["status"] = "failed"
     except AftcError as exc:
         out["error"] = one_line(exc)
     except Exception as exc:
@@ -146,6 +145,20 @@ def execute_run(task: Task) -> Result:
             write_text_atomic(log_dir / "error.txt", out["error"] + "\n")
     out["wall_s"] = time.perf_counter() - t0
     return out
+
+
+def _saved_outputs(result: Any, log_dir: Path) -> str | None:
+    """Write a run's files into ``log_dir``; None when every one was written, else the one
+    line that says which were not (the row then counts as failed, its metrics kept)."""
+    from aftc_jsb.runner import save_run
+
+    try:
+        saved = save_run(result, log_dir)
+    except Exception as exc:  # the log itself could not be written (a full disk)
+        return f"outputs not saved: {one_line(exc)}"
+    if saved.complete:
+        return None
+    return "outputs not all written: " + "; ".join(saved.failure_lines())
 
 
 def _on_alarm(signum: int, frame: Any) -> None:
