@@ -1,6 +1,8 @@
 """The ``aftc-jsb`` command line: thin wrappers over the library.
 
-Bad input ends with one line on stderr naming the cause and exit code 2.
+Bad input ends with one line on stderr naming the cause and exit code 2. A ``run`` that was
+flown and written but where a plant's own law failed (raised, or gave no finite u) or the
+wall-clock limit was reached exits 1, with one line on stderr saying which.
 """
 
 from __future__ import annotations
@@ -61,6 +63,7 @@ def cmd_identify(args: argparse.Namespace) -> int:
     """Trim -> linearise -> excite and log -> identify, into --out."""
     from aftc_jsb.pipeline import trim_and_identify
 
+    _check_learned_gains(Path(args.out), args.replace)
     prepare_output_dir(args.out, files=bundle_files())
     res = trim_and_identify(
         args.aircraft,
@@ -75,7 +78,38 @@ def cmd_identify(args: argparse.Namespace) -> int:
         structured=not args.unstructured,
     )
     _print_identification(res)
-    return 0
+    return _identification_status(res)
+
+
+def _check_learned_gains(out: Path, replace: bool) -> None:
+    """Refuse to replace a bundle holding learned gains (``identify`` learns none) unless
+    ``--replace``."""
+    gains = sorted((out / "gains").glob("*.json")) if out.is_dir() else []
+    if gains and not replace:
+        raise AftcError(
+            f"{out} holds {len(gains)} learned gain(s) ({', '.join(g.name for g in gains)}): "
+            "identify would replace the bundle without them; pass --replace to replace it, "
+            "or choose another --out"
+        )
+
+
+def _identification_status(res: IdentifyResult) -> int:
+    """1, with the eigenvalue comparison on stderr (one line), when the identified model is
+    unstable where the Jacobian is not (the bundle is written all the same); else 0."""
+    unstable = res.unstable_pairs
+    if not unstable:
+        return 0
+    pairs = "; ".join(
+        f"{p['ref']:.4f} -> {p['id']:.4f}{' (unstable)' if p in unstable else ''}"
+        for p in res.eigen_comparison["pairs"]
+    )
+    print(
+        "aftc-jsb: error: the identified model is unstable where the Jacobian is not "
+        f"(eigenvalues, Jacobian -> identified: {pairs}); {res.directory} is written: check "
+        "its identification.json before learning from it",
+        file=sys.stderr,
+    )
+    return 1
 
 
 def _print_identification(res: IdentifyResult) -> None:
@@ -101,50 +135,61 @@ def _print_identification(res: IdentifyResult) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a scenario on the 6-DOF, the linear reference or both; write the outputs."""
+    _check_run_size(args)  # before the loop's modules load: refused in well under a second
     from aftc_jsb.loop.outputs import RUN_FILES
-    from aftc_jsb.loop.runner import run_and_save
+    from aftc_jsb.loop.runner import check_acmi, run_and_save
     from aftc_jsb.scenario.parse import load_scenario
 
-    scenario = load_scenario(args.scenario)
+    check_acmi(args.plant, args.acmi)
+    scenario = load_scenario(args.scenario).with_timeout(args.timeout_s)
+    law = load_law_factory(args.law) if args.law else None
     prepare_output_dir(args.out, files=RUN_FILES)
     bundle = None
     if args.models:
         from aftc_jsb.learning.bundle import ModelBundle
 
         bundle = ModelBundle.open(args.models)
-    law = load_law_factory(args.law) if args.law else None
-    _, paths = run_and_save(
+    result, paths = run_and_save(
         scenario, args.out, plant=args.plant, bundle=bundle, law=law, rate_hz=args.rate_hz,
         rung=args.rung, acmi=args.acmi,
     )  # fmt: skip
-    return _print_run(paths)
+    return max(_print_run(paths), _report_early_ends(result.terminations, args.out))
+
+
+def _check_run_size(args: argparse.Namespace) -> None:
+    """Refuse a run too large for memory (:func:`aftc_jsb.loop.budget.check_run_budget`)
+    when its rate is known without the bundle (``--rate-hz`` or the scenario's ``rate_hz``);
+    at the bundle's rate the runner checks it, still before the trim and JSBSim."""
+    from aftc_jsb.loop.budget import check_run_budget
+    from aftc_jsb.loop.rungs import check_rate
+    from aftc_jsb.scenario.parse import load_scenario
+
+    scenario = load_scenario(args.scenario)
+    rate = args.rate_hz if args.rate_hz is not None else scenario.rate_hz
+    if rate is not None:
+        six = args.plant != "continuous"
+        check_run_budget(scenario, 1.0 / check_rate(rate), six, six and args.acmi)
 
 
 def load_law_factory(spec: str) -> Callable[..., Any]:
-    """``module:function`` (a module on sys.path or a .py file) -> the law factory."""
-    import importlib
-    import importlib.util
-    from pathlib import Path
+    """``MODULE:FACTORY`` or ``FILE.py:FACTORY`` -> the law factory
+    (:func:`aftc_jsb.loop.user_law.load_law_factory`)."""
+    from aftc_jsb.loop.user_law import load_law_factory as load
 
-    module_name, _, attr = spec.partition(":")
-    if not attr:
-        raise AftcError(f"--law must be MODULE:FUNCTION (or FILE.py:FUNCTION), got {spec!r}")
-    try:
-        if module_name.endswith(".py"):
-            path = Path(module_name)
-            if not path.is_file():
-                raise AftcError(f"--law: file {path} not found")
-            mod_spec = importlib.util.spec_from_file_location(path.stem, path)
-            module = importlib.util.module_from_spec(mod_spec)
-            mod_spec.loader.exec_module(module)  # type: ignore[union-attr]
-        else:
-            module = importlib.import_module(module_name)
-    except ImportError as exc:
-        raise AftcError(f"--law: cannot import {module_name}: {exc}") from None
-    factory = getattr(module, attr, None)
-    if not callable(factory):
-        raise AftcError(f"--law: {module_name} has no callable {attr!r}")
-    return factory
+    return load(spec)
+
+
+def _report_early_ends(terminations: dict[str, str], out: str) -> int:
+    """One stderr line for the plants a law failure or the wall-clock limit ended; exit status
+    1 if there were any, else 0."""
+    from aftc_jsb.loop.user_law import ended_early
+
+    ended = ended_early(terminations)
+    if not ended:
+        return 0
+    what = "; ".join(f"{plant}: {term}" for plant, term in ended.items())
+    print(f"aftc-jsb: run ended early: {what} (outputs written to {out})", file=sys.stderr)
+    return 1
 
 
 def _print_run(paths: SavedRun) -> int:
@@ -375,6 +420,13 @@ def cmd_campaign(args: argparse.Namespace) -> int:
     )
     failed = int((table["status"] != "ok").sum()) if "status" in table else 0
     print(f"{len(table)} runs, {failed} failed; wrote {args.out}")
+    if failed:  # the table is written; the exit code says that rows failed
+        print(
+            f"aftc-jsb: error: {failed} of {len(table)} runs failed (their reasons: the error "
+            f"column of {Path(args.out) / 'summary.csv'})",
+            file=sys.stderr,
+        )
+        return 1
     return 0
 
 
@@ -399,6 +451,11 @@ def _add_identify_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     )
     fit.add_argument("--structured", action="store_true", help=argparse.SUPPRESS)  # the default
     p.add_argument("--out", required=True, help="output folder (a model bundle)")
+    p.add_argument(
+        "--replace",
+        action="store_true",
+        help="replace a bundle at --out that holds learned gains (they are not re-learned)",
+    )
     p.set_defaults(func=cmd_identify)
 
 
@@ -421,6 +478,13 @@ def _add_run_parser(sub: Any, common: argparse.ArgumentParser) -> None:
         "--law",
         help="your own law: MODULE:FACTORY or FILE.py:FACTORY, a callable "
         "(scenario, gains, m) -> aftc_jsb.law.ControlLaw",
+    )
+    p.add_argument(
+        "--timeout-s",
+        type=float,
+        default=None,
+        help="wall-clock limit, s, from the first frame (default: the scenario's timeout_s, "
+        "else none); reached: the run stops, writes its outputs and exits 1",
     )
     p.add_argument("--acmi", action="store_true", help="also write flight.acmi (Tacview)")
     p.add_argument("--out", required=True, help="output folder")

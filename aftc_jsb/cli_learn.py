@@ -12,18 +12,26 @@ if TYPE_CHECKING:
     import numpy as np
 
 
-def matrix_arg(text: str | None, size: int, default: float, name: str) -> np.ndarray:
-    """'10' -> 10 I; '1,2,3' -> diag; None -> default I."""
-    import numpy as np
+def weight_values(text: str, name: str) -> list[float]:
+    """``--q``/``--r``'s numbers, each a weight learning accepts (``settings.check_weight``)."""
+    from aftc_jsb.learning.settings import check_weight
 
-    if text is None:
-        return default * np.eye(size)
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
         raise AftcError(
             f"--{name} must be a number or comma-separated diagonal, got {text!r}"
         ) from None
+    return [check_weight(f"--{name} ({name.upper()})", v) for v in values]
+
+
+def matrix_arg(text: str | None, size: int, default: float, name: str) -> np.ndarray:
+    """'10' -> 10 I; '1,2,3' -> diag; None -> default I."""
+    import numpy as np
+
+    if text is None:
+        return default * np.eye(size)
+    values = weight_values(text, name)
     if len(values) == 1:
         return values[0] * np.eye(size)
     if len(values) != size:
@@ -40,6 +48,10 @@ def cmd_learn(args: argparse.Namespace) -> int:
     from aftc_jsb.pipeline import learn_gain, model_gain_for
     from aftc_jsb.sysid.streams import load
 
+    for text, name in ((args.q, "q"), (args.r, "r")):
+        if text is not None:
+            weight_values(text, name)  # before any work
+    _integral_weight_value(args.integral_weight)
     if args.out:
         prepare_output_file(args.out)
     meta = load(args.streams).metadata
@@ -91,9 +103,18 @@ def _integral_weight(Q: np.ndarray, integral: tuple[str, ...], weight: float | N
 
     if weight is not None and not integral:
         raise AftcError("--integral-weight applies only with --integral")
+    _integral_weight_value(weight)
+    return augmented_q(Q, len(integral), DEFAULT_Z_WEIGHT if weight is None else weight)
+
+
+def _integral_weight_value(weight: float | None) -> None:
+    """Refuse an ``--integral-weight`` that is not > 0 or outside the weights' bounds."""
+    from aftc_jsb.learning.settings import check_weight
+
     if weight is not None and not weight > 0:
         raise AftcError(f"--integral-weight must be > 0, got {weight:g}")
-    return augmented_q(Q, len(integral), DEFAULT_Z_WEIGHT if weight is None else weight)
+    if weight is not None:
+        check_weight("--integral-weight", weight)
 
 
 def _add_learn_start(p: argparse.ArgumentParser) -> None:

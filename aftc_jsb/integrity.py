@@ -15,6 +15,7 @@ from aftc_jsb.errors import AftcError
 
 ALGORITHM = "sha256"
 _CHUNK = 1 << 20
+_HEX = frozenset("0123456789abcdefABCDEF")
 
 
 def sha256_file(path: str | os.PathLike[str]) -> str:
@@ -34,12 +35,22 @@ def file_record(path: str | os.PathLike[str]) -> dict[str, Any]:
     return {"sha256": sha256_file(path), "size": Path(path).stat().st_size}
 
 
+def is_sha256(value: Any) -> bool:
+    """Whether ``value`` is a SHA-256 hex digest: a string of 64 hex digits."""
+    return isinstance(value, str) and len(value) == 64 and all(c in _HEX for c in value)
+
+
 def check_record(record: Any, where: str) -> dict[str, Any]:
     """A well-formed record (a 64-digit hex sha256 and a size), else one AftcError."""
-    ok = isinstance(record, dict) and isinstance(record.get("sha256"), str)
-    ok = ok and len(record["sha256"]) == 64 and isinstance(record.get("size"), int)
-    if not ok:
-        raise AftcError(f"{where}: malformed file record {record!r} (need sha256 and size)")
+    if not isinstance(record, dict):
+        raise AftcError(
+            f"{where}: malformed file record {record!r} (need an object with sha256 and size)"
+        )
+    sha, size = record.get("sha256"), record.get("size")
+    if not is_sha256(sha):
+        raise AftcError(f"{where}: sha256 must be 64 hex digits (a string), got {sha!r}")
+    if isinstance(size, bool) or not isinstance(size, int) or size < 0:
+        raise AftcError(f"{where}: size must be a whole number of bytes >= 0, got {size!r}")
     return record
 
 

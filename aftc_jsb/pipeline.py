@@ -73,6 +73,39 @@ class IdentifyResult:
     gains: tuple[Path, ...] = ()  # the K_t files learned into the bundle (``gains=``)
     structured_fit: StructuredFit | None = None  # kinematic rows imposed (always reported)
 
+    @property
+    def unstable_pairs(self) -> list[dict[str, Any]]:
+        """The eigenvalue pairs where the identified model is unstable and the Jacobian is not.
+
+        Unstable means beyond the identification's own uncertainty: the 95 % interval of
+        Re(identified) (first-order, from the structured fit's covariance) lies wholly in the
+        right half-plane. A near-neutral mode (cvf's height mode, Re = -0.0011, a 950 s time
+        constant) that 40 s of data put at +0.0012 +- 0.0014 is not called unstable; without a
+        structured fit, Re(identified) > 0 alone decides.
+
+        Returns
+        -------
+        list of dict
+            The pairs of ``eigen_comparison`` with Re(identified) - its 95 % half-width > 0 >=
+            Re(Jacobian); empty when the identified model is as stable as the Jacobian.
+        """
+        pairs = self.eigen_comparison["pairs"]
+        return [
+            p
+            for p in pairs
+            if complex(p["id"]).real - self._re_95(complex(p["id"])) > 0.0
+            and complex(p["ref"]).real <= 0.0
+        ]
+
+    def _re_95(self, eigenvalue: complex) -> float:
+        """The 95 % half-width of Re of the structured fit's eigenvalue nearest
+        ``eigenvalue`` (0 without a structured fit)."""
+        if self.structured_fit is None:
+            return 0.0
+        intervals = self.structured_fit.eigenvalue_intervals()
+        nearest = min(intervals, key=lambda e: abs(complex(e["re"], e["im"]) - eigenvalue))
+        return float(nearest["re_95"])
+
 
 def behaviour_gain(model: LinearModel) -> np.ndarray:
     """The data-collection feedback: a mild LQR on the Jacobian (``BEHAVIOUR_POLICY``)."""

@@ -76,9 +76,12 @@ def test_a_signal_stops_the_run_writes_it_and_exits_128_plus_signum(
     assert summary["info"]["frames"] < 600 * 120
 
 
-def test_an_interrupt_while_figures_are_written_keeps_the_previous_set(
+def test_an_interrupt_while_figures_are_written_keeps_one_complete_set(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    """The new flight is kept: its log and summary replace the previous set as one, the
+    previous figures are retired (never the new log beside the old figures), and the summary
+    names what the interrupt left unwritten."""
     from aftc_jsb.loop import outputs
     from aftc_jsb.loop.runner import run_and_save
     from aftc_jsb.scenario.parse import load_scenario
@@ -86,7 +89,6 @@ def test_an_interrupt_while_figures_are_written_keeps_the_previous_set(
     sc = dataclasses.replace(load_scenario("fault-loss"), duration_s=1.0)
     out = tmp_path / "run"
     run_and_save(sc, out, plant="linear")
-    before = {name: (out / name).read_bytes() for name in WRITTEN}
 
     def interrupted(*args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
@@ -95,8 +97,11 @@ def test_an_interrupt_while_figures_are_written_keeps_the_previous_set(
     sc2 = dataclasses.replace(sc, duration_s=2.0)
     with pytest.raises(KeyboardInterrupt):
         run_and_save(sc2, out, plant="linear")
-    assert {p.name for p in out.iterdir()} == set(WRITTEN)  # no staging folder, no marker
-    assert {name: (out / name).read_bytes() for name in WRITTEN} == before
+    assert {p.name for p in out.iterdir()} == {"log.parquet", "summary.json",
+                                               "fig1_estimates.png"}  # fmt: skip
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scenario"]["duration_s"] == 2.0  # the new flight
+    assert set(summary["outputs"]["failed"]) == {"fig2_states.png", "fig3_inputs.png"}
     assert not any(TEMP_MARK in p.name or p.name == INCOMPLETE_MARKER for p in out.iterdir())
 
 

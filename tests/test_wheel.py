@@ -1,8 +1,11 @@
 """The wheel works from anywhere: build it, install it into a fresh virtual environment and
 run the command line from an unrelated folder, with no AFTC_JSB_ROOT (slow: builds a wheel).
 
-The environment sees this interpreter's packages (``--system-site-packages``) for the
-dependencies; aftc-jsb itself is installed from the wheel (by this pip, ``--python``: pip >= 22.3),
+The environment sees this interpreter's packages for the dependencies, through a ``.pth`` file
+listing this interpreter's site-packages (not ``--system-site-packages``, which would see the
+base interpreter's, not those of the virtual environment the tests may run in, and not through
+its ``.pth`` hooks, so an editable install of the checkout stays out); aftc-jsb itself is
+installed from the wheel (by this pip, ``--python``: pip >= 22.3),
 and the test proves that the package, the aircraft and the shipped data it uses are the wheel's
 copy inside the environment, not the checkout's.
 """
@@ -12,8 +15,10 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import site
 import subprocess
 import sys
+import sysconfig
 import tomllib
 import venv
 from pathlib import Path
@@ -38,6 +43,16 @@ def _run(cmd: list[str], cwd: Path, timeout: float = 300.0) -> subprocess.Comple
     return res
 
 
+def _see_our_packages(python: Path) -> None:
+    """Put this interpreter's site-packages on the new environment's path, as plain path lines
+    (a .pth line that is a folder is appended to sys.path; its own .pth files are not run)."""
+    res = _run([str(python), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+               REPO)  # fmt: skip
+    ours = {sysconfig.get_paths()[k] for k in ("purelib", "platlib")} | set(site.getsitepackages())
+    lines = sorted(p for p in ours if Path(p).is_dir())
+    (Path(res.stdout.strip()) / "aftc_jsb_test_deps.pth").write_text("\n".join(lines) + "\n")
+
+
 @pytest.fixture(scope="module")
 def installed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     """(bin folder of a venv with the wheel installed, an unrelated working folder)."""
@@ -48,8 +63,9 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
     _run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(dist), "."], source)
     (wheel,) = dist.glob("aftc_jsb-*.whl")
     env_dir = root / "venv"
-    venv.create(env_dir, system_site_packages=True)  # no pip inside: ours installs (--python)
+    venv.create(env_dir)  # no pip inside: ours installs (--python)
     bin_dir = env_dir / ("Scripts" if os.name == "nt" else "bin")
+    _see_our_packages(bin_dir / "python")
     pip = [sys.executable, "-m", "pip", "--python", str(bin_dir / "python"), "install", "-q"]
     _run([*pip, "--no-deps", "--ignore-installed", str(wheel)], root)
     work = root / "elsewhere"

@@ -32,6 +32,7 @@ from aftc_jsb.learning import manifest as mf
 from aftc_jsb.learning.augmented import DEFAULT_Z_WEIGHT
 from aftc_jsb.plant.linearize import LinearModel
 from aftc_jsb.plant.trim import TrimPoint
+from aftc_jsb.sysid.streams import read_sidecar
 
 TRIM_FILE = "trim_point.json"
 JACOBIAN_FILE = "linear_model_jacobian.json"
@@ -85,7 +86,10 @@ class ModelBundle:
         manifest = mf.read_manifest(d)
         for rel in (mf.TRIM, mf.STREAMS, mf.SIDECAR):
             mf.verify_listed(d, manifest, rel)
-        return cls(d, TrimPoint.load_json(d / TRIM_FILE), manifest)
+        bundle = cls(d, TrimPoint.load_json(d / TRIM_FILE), manifest)
+        sidecar = read_sidecar(d / STREAMS_DIR)  # one aircraft in the streams and their trim
+        bundle._check_trim(d / mf.SIDECAR, sidecar["trim_point"])  # ... and the bundle's
+        return bundle
 
     @property
     def streams_sha256(self) -> str:
@@ -123,6 +127,7 @@ class ModelBundle:
                 f"learned K_t file {path} not found: run 'aftc-jsb learn --streams "
                 f"{self.directory / STREAMS_DIR} --q ... --r ...{how} --out {path}'"
             )
+        self._verify(path)  # the bytes first: a changed file is reported as one, unparsed
         result = load_json(path)
         _check_integral(path, result, integral)
         trim = result.provenance.get("trim_point")
@@ -131,7 +136,6 @@ class ModelBundle:
         self._check_trim(path, trim)
         if not (np.allclose(result.Q, Q) and np.allclose(result.R, R)):
             raise AftcError(f"learned K_t file {path} was learned for other Q, R")
-        self._verify(path)
         learned = result.provenance.get("streams_sha256")
         if learned is not None and learned != self.streams_sha256:
             raise AftcError(

@@ -35,7 +35,7 @@ from typing import Any
 
 from aftc_jsb.atomic import honour_umask, temp_prefix, write_json_atomic
 from aftc_jsb.errors import AftcError
-from aftc_jsb.integrity import ALGORITHM, check_record, file_record, verify_file
+from aftc_jsb.integrity import ALGORITHM, check_record, file_record, is_sha256, verify_file
 from aftc_jsb.sysid.streams import SIDECAR_FILE, STREAMS_FILE, record_parquet_hash
 
 MANIFEST_FILE = "manifest.json"
@@ -108,7 +108,9 @@ def _check_learned_from(path: Path, streams_sha: str) -> None:
         prov = json.loads(path.read_text(encoding="utf-8")).get("provenance") or {}
     except (OSError, ValueError, AttributeError):
         raise AftcError(f"{path} is not a learned K_t (JSON object)") from None
-    learned = prov.get("streams_sha256")
+    learned = prov.get("streams_sha256") if isinstance(prov, dict) else None
+    if learned is not None and not is_sha256(learned):
+        raise AftcError(f"{path}: provenance.streams_sha256 must be 64 hex digits, got {learned!r}")
     if learned is not None and learned != streams_sha:
         raise AftcError(
             f"{path} was learned from other streams (SHA-256 {learned[:12]}...) than the "
@@ -141,12 +143,9 @@ def read_manifest(directory: str | os.PathLike[str]) -> dict[str, Any]:
         raise AftcError(f"cannot read {path}: {exc}") from None
     if not isinstance(manifest, dict) or manifest.get("format") != MANIFEST_FORMAT:
         raise AftcError(f"{path} is not a bundle manifest (format {MANIFEST_FORMAT!r})")
-    files = manifest.get("files")
-    if not isinstance(files, dict) or STREAMS not in files or TRIM not in files:
-        raise AftcError(f"{path} must list {TRIM} and {STREAMS} under 'files'")
+    files = _checked_files(manifest, path)
     for rel, entry in files.items():
-        check_record(entry, f"{path} ({rel})")
-        for src, sha in (entry.get("derived_from") or {}).items():
+        for src, sha in entry["derived_from"].items():
             if src not in files or files[src]["sha256"] != sha:
                 raise AftcError(
                     f"{d / rel} was made from another {src} than the one in bundle {d} "
@@ -155,6 +154,61 @@ def read_manifest(directory: str | os.PathLike[str]) -> dict[str, Any]:
     if manifest.get("streams_sha256") != files[STREAMS]["sha256"]:
         raise AftcError(f"{path}: streams_sha256 does not match its {STREAMS} entry")
     return manifest
+
+
+def _checked_files(manifest: dict[str, Any], path: Path) -> dict[str, Any]:
+    """The manifest's ``files``, every field of the right type, before any is used.
+
+    Parameters
+    ----------
+    manifest : dict
+        The parsed ``manifest.json`` (a JSON object of the right format).
+    path : Path
+        Its file, for the messages.
+
+    Returns
+    -------
+    dict
+        ``files``: each entry a record (64-digit hex ``sha256``, integer ``size`` >= 0) with a
+        ``derived_from`` object of file -> hex SHA-256 (a missing one read as ``{}``).
+
+    Raises
+    ------
+    AftcError
+        Naming the entry and the field that has the wrong type (one line).
+    """
+    if manifest.get("algorithm", ALGORITHM) != ALGORITHM:
+        raise AftcError(
+            f"{path}: algorithm must be {ALGORITHM!r}, got {manifest.get('algorithm')!r}"
+        )
+    files = manifest.get("files")
+    if not isinstance(files, dict):
+        raise AftcError(
+            f"{path}: 'files' must be an object of file -> record, got {type(files).__name__}"
+        )
+    if STREAMS not in files or TRIM not in files:
+        raise AftcError(f"{path} must list {TRIM} and {STREAMS} under 'files'")
+    for rel, entry in files.items():
+        _check_entry(entry, f"{path} ({rel})")
+    if not is_sha256(manifest.get("streams_sha256")):
+        raise AftcError(
+            f"{path}: streams_sha256 must be a SHA-256 (64 hex digits), "
+            f"got {manifest.get('streams_sha256')!r}"
+        )
+    return files
+
+
+def _check_entry(entry: Any, where: str) -> None:
+    """One ``files`` entry: a record and a ``derived_from`` of file -> SHA-256 (None: ``{}``)."""
+    check_record(entry, where)
+    if entry.get("derived_from") is None:
+        entry["derived_from"] = {}
+    derived = entry["derived_from"]
+    if not isinstance(derived, dict) or not all(is_sha256(v) for v in derived.values()):
+        raise AftcError(
+            f"{where}: derived_from must be an object of file -> SHA-256 (64 hex digits), "
+            f"got {derived!r}"
+        )
 
 
 def verify_listed(directory: Path, manifest: dict[str, Any], rel: str) -> None:

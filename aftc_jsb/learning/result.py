@@ -69,18 +69,10 @@ class LearnResult:
         if missing:
             raise AftcError(f"LearnResult dict lacks {', '.join(missing)}")
         kwargs: dict[str, Any] = {}
-        for f, spec in cls.__dataclass_fields__.items():
-            if f not in d:
-                continue
-            v = d[f]
-            if f in _ARRAY_FIELDS and v is not None:
-                v = np.array(v, dtype=float)
-            elif f in ("state_names", "input_names"):
-                v = tuple(v)
-            elif v is None and spec.type in ("float", float):
-                v = math.nan
-            kwargs[f] = v
         try:
+            for f, spec in cls.__dataclass_fields__.items():
+                if f in d:
+                    kwargs[f] = _field_value(f, spec.type, d[f])
             return cls(**kwargs)
         except (TypeError, ValueError) as exc:
             raise AftcError(f"LearnResult dict is malformed: {exc}") from None
@@ -88,6 +80,35 @@ class LearnResult:
     def save_json(self, path: str | os.PathLike[str]) -> None:
         """Write JSON atomically (temp file in the same directory, then os.replace)."""
         write_json_atomic(path, self.to_dict())
+
+
+def _field_value(name: str, kind: Any, value: Any) -> Any:
+    """One field of a LearnResult dict as the dataclass holds it (TypeError/ValueError if not).
+
+    Parameters
+    ----------
+    name : str
+        The field's name.
+    kind : Any
+        The field's annotation (a string under ``from __future__ import annotations``).
+    value : Any
+        The field's value in the dict.
+
+    Returns
+    -------
+    Any
+        Arrays as float arrays (named in the error), name lists as tuples, None floats as NaN.
+    """
+    if name in _ARRAY_FIELDS and value is not None:
+        try:
+            return np.array(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{name} is not a numeric array ({exc})") from None
+    if name in ("state_names", "input_names"):
+        return tuple(value)
+    if value is None and kind in ("float", float):
+        return math.nan
+    return value
 
 
 def load_json(path: str | os.PathLike[str]) -> LearnResult:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -11,6 +12,15 @@ from aftc_jsb.errors import AftcError
 from aftc_jsb.validate import check_keys, finite, integer, positive
 
 METHODS = ("vi", "pi")
+# The range of every LQ weight (each diagonal entry of Q and R, and the weight of z) learning
+# accepts: the ratio of any two weights then stays within 1e16, about 1 / eps of double
+# precision (2.2e-16); past it the Riccati equation (19) (its Hamiltonian holds Q beside
+# B R^-1 B^T) and the learner's least squares for P_t cannot resolve the smaller one.
+WEIGHT_BOUNDS = (1e-8, 1e8)
+WEIGHT_WHY = (
+    "past it two weights' ratio can pass 1e16 ~ 1/eps of double precision and the Riccati "
+    "equation (19) and the learner lose the smaller weight"
+)
 # today's learn() keywords that now name a per-method field
 _PER_METHOD = ("tol", "max_iter")
 
@@ -78,6 +88,27 @@ class LearnSettings:
             raise AftcError(f"learn settings must be a table, got {type(d).__name__}")
         check_keys("learn settings", d, [f.name for f in dataclasses.fields(cls)])
         return cls(**d)
+
+
+def check_weight(name: str, value: float) -> float:
+    """One LQ weight (a diagonal entry of Q or R): finite and inside :data:`WEIGHT_BOUNDS`.
+
+    Parameters
+    ----------
+    name : str
+        How the message names the weight (e.g. ``--r (R)``).
+    value : float
+        The weight.
+
+    Returns
+    -------
+    float
+        ``value``, else one AftcError naming ``name``, the range and why.
+    """
+    lo, hi = WEIGHT_BOUNDS
+    if not (math.isfinite(value) and lo <= value <= hi):
+        raise AftcError(f"{name} = {value:g} must be finite and in [{lo:g}, {hi:g}] ({WEIGHT_WHY})")
+    return value
 
 
 def check_method(method: Any) -> str:

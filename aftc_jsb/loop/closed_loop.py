@@ -87,6 +87,8 @@ from aftc_jsb.loop.tables import (
     jsbsim_fault_overrides,
     law_tables,
 )
+from aftc_jsb.loop.user_law import law_raised, output_failure
+from aftc_jsb.loop.wall_clock import WallClock, WallClockExpired
 from aftc_jsb.plant.actuators import read_actuators
 from aftc_jsb.plant.coords import (
     N_STATES,
@@ -156,6 +158,7 @@ class ClosedLoop:
         self.law = law_tables(scenario, schedule, self.log.t, m, c_bar)
         self.external = external() if external else None
         self.kind = LAW_EXTERNAL if self.external else self.law.kind
+        self.clock = WallClock(scenario.timeout_s)  # the run's wall-clock limit, if any
         kernel.warm_up(m)
         point_at_rate = trim_at_rate(point, self.rate_hz) if "6dof" in plants else point
         self.six = SixDofPlant(point_at_rate, scenario, envelope) if "6dof" in plants else None
@@ -260,19 +263,10 @@ class ClosedLoop:
     # ------------------------------------------------------------------ the loop
 
     def run(self) -> int:
-        """Every frame until the end or until both plants stop; returns frames logged."""
-        k, count = 0, self.frames
-        step = self._frame_external if self.external else self._frame
-        try:
-            for k in range(self.frames):
-                if not step(k):
-                    count = k + 1
-                    break
-        except KeyboardInterrupt:
-            for p in self.plants:
-                if self.alive[p]:
-                    self.terminations[p] = f"interrupted at t = {k * self.dt:.3f} s"
-            count = k
+        """Every frame until the end, until both plants stop, or until the wall-clock limit
+        (the scenario's ``timeout_s``) passes; returns frames logged."""
+        with self.clock.running(alarm=self.external is not None):
+            count = self._frames()
         if self.six_on and count > 0:  # the last frame's log and estimates
             self._read_positions()
             self._six_after(count - 1)
@@ -281,6 +275,35 @@ class ClosedLoop:
             hi = np.minimum(self.limits[1], self.FT_lin[FT_HI])
             self.log.mark_saturation(lo, hi, self.position_trim, self.position_scale)
         return count
+
+    def _frames(self) -> int:
+        """The frame loop; an interrupt or the wall-clock limit ends the plants still flying
+        at frame k (it is not logged); returns frames logged."""
+        k, count = 0, self.frames
+        step = self._frame_external if self.external else self._frame
+        clock = self.clock
+        timed = clock.limit_s is not None
+        try:
+            for k in range(self.frames):
+                if timed and clock.passed():
+                    self._end_flying(clock.termination(k * self.dt))
+                    return k
+                if not step(k):
+                    count = k + 1
+                    break
+        except KeyboardInterrupt:
+            self._end_flying(f"interrupted at t = {k * self.dt:.3f} s")
+            return k
+        except WallClockExpired:
+            self._end_flying(clock.termination(k * self.dt))
+            return k
+        return count
+
+    def _end_flying(self, termination: str) -> None:
+        """``termination`` for every plant still flying (they keep their last frames' log)."""
+        for p in self.plants:
+            if self.alive[p]:
+                self.terminations[p] = termination
 
     def _read_positions(self) -> None:
         self.pos[:] = [get() for get in self.six.pos_get]
@@ -347,32 +370,30 @@ class ClosedLoop:
         """One frame with a Python ControlLaw per plant (the slow path of ``run(law=...)``)."""
         t = k * self.dt
         six_on = self.six_on and self._external_six(k, t)
-        lin_on = self.lin_on
-        if lin_on:
-            self._external_compute("linear", PLANT_LINEAR, t)
+        lin_on = self.lin_on and self._external_compute("linear", PLANT_LINEAR, t)
         flags = (FLAG_SIX if six_on else 0) | (FLAG_LINEAR if lin_on else 0)
         big = kernel.frame_external(k, flags, *self.args)
         if six_on:
             self._write_and_step(k)
         if lin_on:
-            law = self.external["linear"]
-            law.advance(t, self._x_prev[PLANT_LINEAR], self.dt)
-            if big > LINEAR_LIMIT:
-                self._stop("linear", STOP_STATE_DIVERGED, k + 1)
-            elif law.diverged:
-                self._stop("linear", STOP_DIVERGED, k + 1)
+            diverged = self._external_advance("linear", PLANT_LINEAR, t)  # None: it failed
+            if diverged is not None and (big > LINEAR_LIMIT or diverged):
+                code = STOP_STATE_DIVERGED if big > LINEAR_LIMIT else STOP_DIVERGED
+                self._stop("linear", code, k + 1)
         return self.six_on or self.lin_on
 
     def _external_six(self, k: int, t: float) -> bool:
         """The 6-DOF's part of an external-law frame before the kernel; False if it stops."""
-        law = self.external["6dof"]
         raw = self._read_state()
         self.IO[IO_RAW, RAW_AGL] = raw[RAW_H] - self.six.terrain_ft
         self.IO[IO_RAW, RAW_T] = t
+        diverged: bool | None = False
         if k > 0:
             self._read_positions()
             self._six_after(k - 1)
-            law.advance((k - 1) * self.dt, self._x_prev[PLANT_SIX], self.dt)
+            diverged = self._external_advance("6dof", PLANT_SIX, (k - 1) * self.dt)
+            if diverged is None:
+                return False
         if self.track is not None:
             self.track.read(k)
         code = STOP_NONE
@@ -382,40 +403,75 @@ class ClosedLoop:
             code = STOP_GROUND_CONTACT
         if code == STOP_NONE:
             code = kernel.six_state(self.IO[IO_RAW], self.P, self.TT, self.W[PLANT_SIX])
-        if code == STOP_NONE and law.diverged:
+        if code == STOP_NONE and diverged:
             code = STOP_DIVERGED
         if code != STOP_NONE:
             self._stop("6dof", code, k)
             return False
-        self._external_compute("6dof", PLANT_SIX, t)
-        return True
+        return self._external_compute("6dof", PLANT_SIX, t)
 
-    def _external_compute(self, plant: str, p: int, t: float) -> None:
-        """The Python law's u and estimates into plant p's work rows."""
+    def _external_compute(self, plant: str, p: int, t: float) -> bool:
+        """The Python law's u and estimates into plant p's work rows; False (the plant has
+        stopped, its termination naming why) if the law raised or gave no finite u.
+
+        A raise of any exception but KeyboardInterrupt (an interrupt) and WallClockExpired
+        (the wall-clock limit) is the law's failure; those two go on up and end the run."""
         law, S = self.external[plant], self.W[p]
-        self._x_prev[p] = S[W_X, :N_STATES]
-        law.compute(t, self._x_prev[p], S[W_U, : self.m])
-        if self.q:  # the law's own integrals, for the log
-            S[W_X, N_STATES : N_STATES + self.q] = getattr(law, "z", np.nan)
-        S[W_EST, EST_K4], S[W_EST, EST_K5] = law.k4_hat, law.k5_hat
-        S[W_EST, EST_NORM] = getattr(law, "norm_RKx", math.nan)
+        x, u = self._x_prev[p], S[W_U, : self.m]
+        x[:] = S[W_X, :N_STATES]
+        u.fill(math.nan)  # what the law leaves unwritten shows as non-finite
+        clock = self.clock
+        clock.enter()
+        try:
+            ret = law.compute(t, x, u)
+            if self.q:  # the law's own integrals, for the log
+                S[W_X, N_STATES : N_STATES + self.q] = getattr(law, "z", np.nan)
+            S[W_EST, EST_K4], S[W_EST, EST_K5] = law.k4_hat, law.k5_hat
+            S[W_EST, EST_NORM] = getattr(law, "norm_RKx", math.nan)
+        except (Exception, SystemExit) as exc:
+            failure: str | None = law_raised(exc, t)
+        else:
+            ok = ret is u and all(map(math.isfinite, u.tolist()))
+            failure = None if ok else output_failure(ret, u, t)
+        finally:
+            clock.leave()
+        if failure is not None:
+            self._end(plant, failure)
+        return failure is None
+
+    def _external_advance(self, plant: str, p: int, t: float) -> bool | None:
+        """The Python law's ``advance`` over [t, t + dt); whether it has diverged, or None
+        (the plant has stopped, its termination naming why) if it raised."""
+        law = self.external[plant]
+        clock = self.clock
+        clock.enter()
+        try:
+            law.advance(t, self._x_prev[p], self.dt)
+            return bool(law.diverged)
+        except (Exception, SystemExit) as exc:
+            self._end(plant, law_raised(exc, t))
+            return None
+        finally:
+            clock.leave()
 
     # ------------------------------------------------------------------ stops
 
     def _stop(self, plant: str, code: int, k: int) -> None:
         """Stop ``plant`` at frame k with the one message for ``code``."""
+        self._end(plant, f"{self._reason(plant, code)} at t = {k * self.dt:.3f} s")
+
+    def _end(self, plant: str, termination: str) -> None:
+        """``plant`` stops flying, with ``termination``."""
         self.alive[plant] = False
         self.six_on = self.alive.get("6dof", False)
         self.lin_on = self.alive.get("linear", False)
-        reason = self._reason(plant, code)
-        self.terminations[plant] = f"{reason} at t = {k * self.dt:.3f} s"
+        self.terminations[plant] = termination
 
     def _reason(self, plant: str, code: int) -> str:
         p = PLANT_SIX if plant == "6dof" else PLANT_LINEAR
         if code == STOP_DIVERGED:
             if self.external:
-                law = self.external[plant]
-                return law.reason or divergence_message(law.k4_hat, law.k5_hat, law_bound(law))
+                return _divergence_words(self.external[plant])
             est = self.W[p, W_EST]
             return divergence_message(est[EST_K4], est[EST_K5], self.P[P_BOUND])
         raw = self.IO[IO_RAW]
@@ -428,6 +484,14 @@ class ClosedLoop:
             layer.write(k * self.dt, FT[FT_RHO, k], FT[FT_SIGMA, k], FT[FT_UD, k])
         if k in self.faults.malfunction_frames:
             layer.switch_malfunctions(k * self.dt)
+
+
+def _divergence_words(law: ControlLaw) -> str:
+    """Why a Python law diverged: its ``reason``, else its estimates against its bound."""
+    try:
+        return law.reason or divergence_message(law.k4_hat, law.k5_hat, law_bound(law))
+    except Exception as exc:  # the user's reason itself fails: say so, do not lose the run
+        return f"law diverged (its reason raised {type(exc).__name__})"
 
 
 def law_bound(law: ControlLaw) -> float:

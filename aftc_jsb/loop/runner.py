@@ -24,6 +24,7 @@ from aftc_jsb.carrier.ship import glide_path_of
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.bound import gain_bound, gain_bound_actuators, loop_model
+from aftc_jsb.loop.budget import check_run_budget
 from aftc_jsb.loop.closed_loop import ClosedLoop
 from aftc_jsb.loop.continuous import ATOL, RTOL, ContinuousPlant
 from aftc_jsb.loop.continuous import METHOD as CONTINUOUS_METHOD
@@ -41,9 +42,10 @@ from aftc_jsb.loop.outputs import (
 from aftc_jsb.loop.rungs import CONTINUOUS, SAMPLED, check_rate, same_rate
 from aftc_jsb.loop.schedule import Schedule
 from aftc_jsb.loop.tables import jsbsim_fault_overrides, law_tables
+from aftc_jsb.loop.user_law import make_user_laws
 from aftc_jsb.plant.actuators import read_actuators
 from aftc_jsb.plant.coords import N_STATES, paper_coordinates
-from aftc_jsb.plant.envelope import Envelope
+from aftc_jsb.plant.envelope import Envelope, run_envelope
 from aftc_jsb.plant.linearize import LinearModel
 from aftc_jsb.plant.sim import Simulation
 from aftc_jsb.plant.trim import TrimPoint, restore
@@ -210,11 +212,13 @@ def prepare_loop(
     bundle, model, gains = _resolved_inputs(scenario, bundle, linear_model)
     rate = rate_hz if rate_hz is not None else scenario_rate(scenario, bundle)
     rate = check_rate(rate) if rate is not None else 1.0 / bundle.trim_point.dt
+    check_run_budget(scenario, 1.0 / rate, "6dof" in plants, track)  # before trim and JSBSim
     if gains is not None:
         gains.c_bar = guard_bounds(scenario, model, gains, rate, bundle.trim_point)
     schedule = gains.gain_schedule() if gains else None
     m = len(scenario.input_names)
-    external = (lambda: {p: law(scenario, gains, m) for p in plants}) if law else None
+    laws = make_user_laws(law, scenario, gains, plants, m) if law is not None else None
+    external = (lambda: laws) if laws is not None else None
     envelope = envelope or default_envelope(scenario)
     loop = ClosedLoop(
         scenario, bundle.trim_point, model, schedule, plants, envelope, external,
@@ -233,13 +237,25 @@ def prepare_loop(
     return loop
 
 
-SHIP_MIN_AGL_FT = 10.0  # with a ship the deck decides; the sea is the last stop
+def check_acmi(plant: str, acmi: bool) -> None:
+    """Refuse a Tacview file (``acmi``) of a run that flies no 6-DOF (as a campaign does).
+
+    Parameters
+    ----------
+    plant : str
+        The plants the run flies (``6dof``, ``linear``, ``both`` or ``continuous``).
+    acmi : bool
+        Whether a ``flight.acmi`` is asked for.
+    """
+    if acmi and plant not in ("6dof", "both"):
+        raise AftcError(f"--acmi: the run flies no 6-DOF (plant = {plant})")
 
 
 def default_envelope(scenario: Scenario) -> Envelope:
     """The envelope a run stops at: the default one, with the ground-proximity stop lowered
-    to SHIP_MIN_AGL_FT above the sea when a ship's deck (60 ft up) ends the approach."""
-    return Envelope(min_agl_ft=SHIP_MIN_AGL_FT) if scenario.ship is not None else Envelope()
+    to SHIP_MIN_AGL_FT above the sea when a ship's deck (60 ft up) ends the approach (the
+    scenario's x(0) is checked against it on parsing: plant.envelope.run_envelope)."""
+    return run_envelope(scenario.ship is not None)
 
 
 def _common_info(
@@ -370,7 +386,17 @@ def run(
     ``(scenario, gains, m) -> ControlLaw`` (see :mod:`aftc_jsb.law`) called once per plant;
     ``gains`` holds the learned K_t and R schedule. It runs in Python each frame (about
     35 us more per frame, both plants, than the compiled built-in laws); faults,
-    disturbances, stops and outputs are the same.
+    disturbances, stops and outputs are the same. The factory is called, and what it returns
+    checked, before any frame: a factory that cannot be called so, raises, or returns no
+    ControlLaw is an :class:`AftcError`. Mid-run, a law that raises (any exception but
+    KeyboardInterrupt), or whose ``compute`` gives a u of the wrong size or non-finite, stops
+    its plant with the termination ``law raised TypeName at t = ... s: message`` (or ``law
+    returned ...``); the run goes on with the other plant.
+
+    The scenario's ``timeout_s`` (:meth:`Scenario.with_timeout`) is a wall-clock limit from
+    the first frame: the plants still flying stop at the next frame boundary with
+    ``wall-clock limit ... s reached at t = ... s``; a Python law that hangs inside ``compute``
+    is ended by SIGALRM when the run is in the main thread. The continuous rung ignores it.
     """
     if plant == CONTINUOUS:
         if law is not None:
@@ -410,6 +436,7 @@ def run_continuous(
     point = bundle.trim_point
     rate = rate_hz if rate_hz is not None else scenario_rate(scenario, bundle)
     dt = point.dt if rate is None else 1.0 / check_rate(rate)
+    check_run_budget(scenario, dt, six=False)  # before any array or JSBSim
     frames = int(round(scenario.duration_s / dt))
     log = RunLog(frames, len(scenario.input_names), scenario.input_names, dt, scenario.law.integral)
     sim = restore(point)
@@ -469,6 +496,7 @@ def run_and_save(
     :func:`aftc_jsb.interrupts.signals_as_interrupts`) stops at a frame boundary, writes its
     outputs with termination ``interrupted by SIG... at t = ...`` and then raises
     :class:`~aftc_jsb.interrupts.Interrupted`."""
+    check_acmi(plant, acmi)
     prepare_output_dir(out, files=RUN_FILES)
     mark = interrupts.received_count()
     result = run(

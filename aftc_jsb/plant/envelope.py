@@ -15,7 +15,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from aftc_jsb.paper import STATE_NAMES
+from aftc_jsb.errors import AftcError
+from aftc_jsb.paper import STATE_NAMES, STATE_UNITS
 
 # --- stop codes (a plant's reason to stop; 0 = inside the envelope) ---------------------
 STOP_NONE = 0
@@ -73,6 +74,54 @@ class Envelope:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict."""
         return asdict(self)
+
+
+SHIP_MIN_AGL_FT = 10.0  # with a ship the deck decides; the sea is the last stop
+FT_PER_M = 1.0 / 0.3048
+
+
+def run_envelope(ship: bool = False) -> Envelope:
+    """The envelope a run stops at: the default one, with the ground-proximity stop lowered to
+    SHIP_MIN_AGL_FT above the sea when a ship's deck (60 ft up) ends the approach (``ship``)."""
+    return Envelope(min_agl_ft=SHIP_MIN_AGL_FT) if ship else Envelope()
+
+
+def check_initial_state(
+    x0: tuple[float, ...], altitude_ft: float, envelope: Envelope, where: str
+) -> None:
+    """Refuse an x(0) outside ``envelope`` at t = 0 (the run would stop before its first frame).
+
+    Parameters
+    ----------
+    x0 : tuple of float
+        The initial deviation (dv, dalpha, dq, dtheta, dh) in paper units.
+    altitude_ft : float
+        The trim altitude above the sea, ft (dh is added to it for the ground-proximity stop).
+    envelope : Envelope
+        The envelope the run stops at.
+    where : str
+        The key's place in the scenario (``scenario.initial.x0``), for the message.
+
+    Raises
+    ------
+    AftcError
+        Naming the component, its limit and the envelope.
+    """
+    lim = envelope.limits()
+    for i, (name, unit) in enumerate(zip(STATE_NAMES, STATE_UNITS, strict=True)):
+        if abs(x0[i]) > lim[i]:
+            raise AftcError(
+                f"{where}[{i}] ({name}) = {x0[i]:g} {unit} is outside the envelope at t = 0 "
+                f"(|{name}| <= {lim[i]:g} {unit}, plant.envelope.Envelope): the run would stop "
+                "before its first frame"
+            )
+    agl = altitude_ft + x0[LIM_DH] * FT_PER_M
+    if agl < envelope.min_agl_ft:
+        raise AftcError(
+            f"{where}[{LIM_DH}] (dh) = {x0[LIM_DH]:g} m puts the aircraft {agl:.0f} ft above "
+            f"the sea at t = 0, below the envelope's {envelope.min_agl_ft:g} ft: the run would "
+            "stop before its first frame"
+        )
 
 
 @njit(cache=True, inline="always")

@@ -148,6 +148,14 @@ _INPUT_KEYS = {
 }
 
 
+def jsbsim_root() -> Path:
+    """The folder of JSBSim's own aircraft and engines: beside the jsbsim package that is
+    imported (JSBSim's ``get_default_root_dir`` looks only in ``site.getsitepackages()``, so it
+    misses a jsbsim on another path, e.g. one a virtual environment reaches through a .pth)."""
+    here = Path(jsbsim.__file__).parent
+    return here if (here / "aircraft").is_dir() else Path(jsbsim.get_default_root_dir())
+
+
 def available_aircraft() -> list[str]:
     """Names of the aircraft that have a profile."""
     return sorted(p.stem for p in profiles_dir().glob("*.toml"))
@@ -267,7 +275,7 @@ class Simulation:
         if not 0.0 < dt <= 0.1:
             raise AftcError(f"dt must be in (0, 0.1] s, got {dt}")
         self.dt = float(dt)
-        self._fdm = jsbsim.FGFDMExec(None)
+        self._fdm = jsbsim.FGFDMExec(str(jsbsim_root()))  # not None: see jsbsim_root
         self._fdm.set_debug_level(0)
         self._load()
         self._pm = self._fdm.get_property_manager()
@@ -420,7 +428,7 @@ class Simulation:
             for folder in (
                 model_dir / "Engines",
                 model_dir,
-                Path(jsbsim.get_default_root_dir()) / "engine",
+                jsbsim_root() / "engine",
             ):
                 if (folder / f"{name}.xml").is_file():
                     files.append(folder / f"{name}.xml")
@@ -432,7 +440,7 @@ class Simulation:
     def _model_dir(self) -> Path:
         if self.profile.source == "aftc-jsb":
             return aircraft_dir() / self.profile.model
-        return Path(jsbsim.get_default_root_dir()) / "aircraft" / self.profile.model
+        return jsbsim_root() / "aircraft" / self.profile.model
 
     def settle_engine_spools(self) -> None:
         """Set each turbine's N1/N2 to its steady state for the current throttle position."""

@@ -183,6 +183,35 @@ class Wind:
             )
         positive("disturbances.wind.gust_duration_s", self.gust_duration_s)
         integer("disturbances.wind.seed", self.seed, 0, SEED_MAX, SEED_WHY)
+        direction = [finite("disturbances.wind.gust_direction", v) for v in self.gust_direction]
+        if not any(direction):
+            raise AftcError(
+                f"disturbances.wind.gust_direction: {direction} has no direction, so the gust "
+                "would have no effect: give a non-zero body-axis vector (e.g. [0, 0, 1], down)"
+            )
+
+    def check_airspeed(self, speed_kt: float, where: str) -> None:
+        """Refuse a steady wind at or above the approach airspeed ``speed_kt``.
+
+        Parameters
+        ----------
+        speed_kt : float
+            The scenario's approach airspeed (calibrated, kt).
+        where : str
+            The wind table's place in the scenario, for the message.
+
+        Raises
+        ------
+        AftcError
+            Naming the key: a headwind that fast holds the aircraft still over the ground or
+            blows it backwards, so no approach to a point (or a deck) has a meaning.
+        """
+        if self.steady_kt >= speed_kt:
+            raise AftcError(
+                f"{where}.steady_kt: {self.steady_kt:g} kt must be below the approach airspeed "
+                f"({speed_kt:g} kt): at or above it a headwind holds the aircraft still over the "
+                "ground or blows it backwards, and the approach means nothing"
+            )
 
     @property
     def jsbsim_seed(self) -> int:

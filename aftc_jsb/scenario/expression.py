@@ -24,8 +24,9 @@ Semantics (IEEE-754 binary64, as numpy float64 with ``np.errstate(all="ignore")`
   (``1 / -0.0 = -inf``); ``0 / 0`` and ``NaN / 0`` are NaN.
 - ``**`` is C99 ``pow``: ``0**-1 = inf``, ``(-0.0)**-1 = -inf``, ``a**0 = 1`` and
   ``1**b = 1`` even for NaN ``a`` or ``b``, ``(-2)**3 = -8``.
-- ``min``/``max`` are NaN if any argument is NaN (``np.minimum``, not Python's
-  order-dependent ``min``); ``sign`` is -1, 0, 1, or NaN for NaN (``np.sign``).
+- ``min``/``max`` are IEEE 754-2019 ``minimum``/``maximum``: NaN if any argument is NaN
+  (not Python's order-dependent ``min``), and ``-0 < +0`` (``max(0, -0) = +0`` in either
+  order, where ``np.maximum`` returns either); ``sign`` is -1, 0, 1, or NaN for NaN (``np.sign``).
 - Transcendental values are those of the platform's libm, the functions Python's
   :mod:`math` calls.
 
@@ -120,9 +121,14 @@ def _binary(op: int, a: float, b: float) -> float:
         return a**b  # C pow: NaN for negative ** non-integer, inf on overflow and 0**-1
     if a != a or b != b:  # min, max: NaN propagates
         return math.nan
+    if a == b:  # a tie, or +0 and -0: IEEE 754-2019 minimum/maximum order -0 below +0
+        negative = math.copysign(1.0, a) < 0.0
+        if op == OP_MIN:
+            return a if negative else b
+        return b if negative else a
     if op == OP_MIN:
-        return a if a <= b else b
-    return a if a >= b else b
+        return a if a < b else b
+    return a if a > b else b
 
 
 @njit(cache=True)

@@ -9,13 +9,15 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from aftc_jsb import resources
 from aftc_jsb.errors import AftcError
+from aftc_jsb.loop.wall_clock import check_limit
 from aftc_jsb.plant.coords import STATE_NAMES
+from aftc_jsb.plant.envelope import check_initial_state, run_envelope
 from aftc_jsb.plant.sim import load_profile
 from aftc_jsb.scenario.disturbances import (
     SEED_MAX,
@@ -42,7 +44,8 @@ from aftc_jsb.scenario.law_section import (
 from aftc_jsb.scenario.law_section import parse_law as _law
 from aftc_jsb.scenario.sections import Section as _Section
 from aftc_jsb.scenario.ship_section import Ship, check_approach_time, parse_ship, ship_condition
-from aftc_jsb.validate import finite, read_toml
+from aftc_jsb.toml_limits import read_toml_bounded
+from aftc_jsb.validate import finite
 
 __all__ = [
     "GUARD_BOUNDS",
@@ -92,6 +95,7 @@ class Scenario:
     rate_hz: float | None = None  # frame rate; None: the bundle's (its trim point's dt)
     G_angle_unit: str = "deg"  # how x2, x4 (deg in x) enter G(x): "deg" as is, "rad" converted
     ship: Ship | None = None  # the carrier approach (aftc_jsb.carrier), or none
+    timeout_s: float | None = None  # wall-clock limit of a run, s (None: none)
     extra: dict[str, Any] = field(default_factory=dict)
 
     @property
@@ -105,6 +109,28 @@ class Scenario:
         An existing path is used as it is; otherwise ``data/cvf`` or ``cvf`` is the shipped one.
         """
         return resources.bundle_path(self.models)
+
+    def with_timeout(self, timeout_s: float | None) -> Scenario:
+        """This scenario with the wall-clock limit ``timeout_s`` (s; None keeps its own).
+
+        Parameters
+        ----------
+        timeout_s : float or None
+            The limit (positive, finite), or None.
+
+        Returns
+        -------
+        Scenario
+            The scenario with ``timeout_s`` set.
+
+        Raises
+        ------
+        AftcError
+            ``timeout_s`` is not a positive finite number.
+        """
+        if timeout_s is None:
+            return self
+        return replace(self, timeout_s=check_limit(timeout_s, "--timeout-s"))
 
     def to_dict(self) -> dict[str, Any]:
         """The resolved scenario as plain data."""
@@ -152,6 +178,7 @@ class Scenario:
             "duration_s": self.duration_s,
             "rate_hz": self.rate_hz,
             "seed": self.seed,
+            "timeout_s": self.timeout_s,
         }
 
 
@@ -173,7 +200,7 @@ def resolve_path(name_or_path: str | Path) -> Path:
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Read and validate a scenario file."""
     path = resolve_path(name_or_path)
-    raw = read_toml(path, "scenario file")
+    raw = read_toml_bounded(path, "scenario file")
     try:
         return parse_scenario(raw, source=str(path), default_name=path.stem)
     except AftcError as exc:
@@ -188,6 +215,7 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
     duration = top.number("duration_s", 60.0, lo=0.0, hi=3600.0, strict_lo=True)
     seed = top.integer("seed", 0, 0, SEED_MAX, SEED_WHY)
     rate_hz = top.optional_number("rate_hz", lo=20.0, hi=10_000.0)
+    timeout_s = top.optional_number("timeout_s", lo=0.0, strict_lo=True)
     ac = top.table("aircraft")
     aircraft = ac.string("name", "cvf")
     try:
@@ -197,9 +225,8 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
     speed = ac.number("speed_kt", profile.approach.get("speed_kt", 140.0), lo=60, hi=400)
     gamma = ac.number("gamma_deg", profile.approach.get("gamma_deg", -3.5), lo=-15, hi=15)
     alt = ac.number("altitude_ft", profile.approach.get("altitude_ft", 1000.0), lo=50, hi=4e4)
-    ship = parse_ship(top.raw["ship"], "ship", seed) if "ship" in top.raw else None
+    ship = parse_ship(top.raw["ship"], "ship", seed) if top.has("ship") else None
     if ship is not None:  # the trim condition follows from the ship (stated values must agree)
-        top.used.add("ship")
         stated = {
             k: v if k in ac.raw else None for k, v in (("gamma_deg", gamma), ("altitude_ft", alt))
         }
@@ -213,6 +240,7 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
     ac.done()
     initial = top.table("initial")
     x0 = initial.vector("x0", len(STATE_NAMES), [0.0] * len(STATE_NAMES))
+    check_initial_state(x0, alt, run_envelope(ship is not None), f"{initial.where}.x0")
     initial.done()
     m = len(profile.input_names)
     law = _law(top.table("law"), m, duration)
@@ -221,6 +249,7 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
     disturbance, wind, angle_unit = _disturbances(
         top.table("disturbances"), m, seed, duration, band
     )
+    wind.check_airspeed(speed, f"{top.where}.disturbances.wind")
     top.done()
     return Scenario(
         name=name,
@@ -243,6 +272,7 @@ def parse_scenario(raw: dict[str, Any], source: str = "", default_name: str = ""
         rate_hz=rate_hz,
         G_angle_unit=angle_unit,
         ship=ship,
+        timeout_s=timeout_s,
     )
 
 
@@ -277,9 +307,9 @@ def _fault(sec: _Section, inputs: tuple[str, ...], duration: float) -> ActuatorF
         raise AftcError(f"{sec.where}: sigma = 1 needs rho = 0 (eq. 17), got rho = {rho:g}")
     if sigma == 1.0 and kind != "stuck":
         raise AftcError(f"{sec.where}: sigma = 1 means a stuck actuator; kind is {kind!r}")
-    stuck = _stuck(sec.table("stuck")) if "stuck" in sec.raw else None
+    stuck = _stuck(sec.table("stuck")) if sec.has("stuck") else None
     rate = sec.optional_number("rate_limit", lo=0.0)
-    limits = sec.vector("position_limits", 2) if "position_limits" in sec.raw else None
+    limits = sec.vector("position_limits", 2) if sec.has("position_limits") else None
     sec.done()
     return ActuatorFault(
         actuator=actuator,

@@ -45,8 +45,14 @@ class Section:
             )
         return value
 
+    def has(self, key: str) -> bool:
+        """Whether ``key`` is given; it is a key this table reads either way (the allowed
+        keys of :meth:`done` are exactly the keys the parser asks for, present or not)."""
+        self.used.add(key)
+        return key in self.raw
+
     def optional_number(self, key: str, **kw: Any) -> float | None:
-        return None if key not in self.raw else self.number(key, **kw)
+        return self.number(key, **kw) if self.has(key) else None
 
     def integer(
         self,

@@ -63,6 +63,7 @@ def parse_ship(raw: Any, where: str, seed: int) -> Ship:
                      len(wires))  # fmt: skip
     _check_deck(where, values, wires)
     motion = _motion(raw.get("motion", {}), f"{where}.motion", seed)
+    _check_deck_above_water(f"{where}.motion", motion, values)
     airwake = None
     if "airwake" in raw:
         from aftc_jsb.carrier.airwake import parse_airwake
@@ -116,6 +117,31 @@ def _motion(raw: Any, where: str, seed: int) -> DeckMotion:
             raise AftcError(f"{where}.{channel}_period_s must be > 0, got {list(periods)}")
     motion_seed = integer(f"{where}.seed", raw.get("seed", seed), 0, SEED_MAX)
     return DeckMotion(**lists, seed=motion_seed)
+
+
+def _check_deck_above_water(where: str, motion: DeckMotion, values: dict[str, float]) -> None:
+    """The deck's motion must keep the ramp above the sea: its largest excursion (the heave
+    amplitudes plus the pitch's at the ramp) below the mean deck's height above the water.
+
+    Parameters
+    ----------
+    where : str
+        The motion table's place in the scenario (``ship.motion``).
+    motion : DeckMotion
+        The parsed deck motion.
+    values : dict
+        The ship's scalar keys (``deck_height_ft``, ``pitch_axis_x_ft``).
+    """
+    height = values["deck_height_ft"]
+    reach = motion.max_ramp_rise_ft(values["pitch_axis_x_ft"])
+    if reach >= height:
+        heave = sum(abs(a) for a in motion.heave_amplitude_ft)
+        raise AftcError(
+            f"{where}.heave_amplitude_ft: the deck motion moves the ramp by up to {reach:.6g} ft "
+            f"(heave {heave:.6g} ft, pitch {reach - heave:.3g} ft), not less than the deck's "
+            f"height above the water (deck_height_ft = {height:g} ft): the deck would go under "
+            "the sea; keep the heave amplitudes plus the pitch's excursion at the ramp below it"
+        )
 
 
 def _check_ramp_below_slope(where: str, ship: Ship) -> None:

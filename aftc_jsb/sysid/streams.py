@@ -490,7 +490,37 @@ def _read_sidecar(sidecar: Path) -> dict[str, Any]:
         names = meta[key]
         if not (isinstance(names, list) and names and all(isinstance(n, str) for n in names)):
             raise AftcError(f"{sidecar}: {key} must be a non-empty list of names, got {names!r}")
+    _check_sidecar_values(meta, sidecar)
     return meta
+
+
+def read_sidecar(directory: str | Path) -> dict[str, Any]:
+    """A streams folder's sidecar (``streams.json``), checked for form; the Parquet unread.
+
+    Parameters
+    ----------
+    directory : str or Path
+        The streams folder.
+
+    Returns
+    -------
+    dict
+        The sidecar's keys (:data:`SIDECAR_KEYS` present, ``dt`` a positive finite number, one
+        aircraft named by the streams and their trim point).
+    """
+    return _read_sidecar(Path(directory) / SIDECAR_FILE)
+
+
+def _check_sidecar_values(meta: dict[str, Any], sidecar: Path) -> None:
+    """Refuse a sidecar whose frame time or aircraft cannot describe the streams."""
+    positive(f"{sidecar}: dt", meta["dt"])  # a real number, finite and > 0
+    trim = meta["trim_point"]
+    trim_aircraft = trim.get("aircraft") if isinstance(trim, dict) else None
+    if not isinstance(meta["aircraft"], str) or trim_aircraft != meta["aircraft"]:
+        raise AftcError(
+            f"{sidecar}: the streams name aircraft {meta['aircraft']!r} but their trim point "
+            f"names {trim_aircraft!r}: streams are flown by one aircraft from its own trim"
+        )
 
 
 def _check_frame(frame: pd.DataFrame, meta: dict[str, Any], parquet: Path) -> None:

@@ -97,16 +97,20 @@ def test_matched_disturbance_enters_the_6dof_after_the_fault_layer(bundle) -> No
 def test_a_gain_for_another_trim_is_refused_naming_the_file(bundle, tmp_path) -> None:  # noqa: ANN001
     import shutil
 
+    from aftc_jsb.learning.manifest import write_manifest
+
     copy = tmp_path / "bundle"
     shutil.copytree(bundle.directory, copy)
     gain = copy / "gains" / "K_t_Q10_R1.json"
     raw = json.loads(gain.read_text())
     raw["provenance"]["trim_point"]["alpha_deg"] += 0.5
     gain.write_text(json.dumps(raw))
+    write_manifest(copy)  # trusted as it is (else the hash refuses it first): the check is on it
     with pytest.raises(AftcError, match=r"K_t_Q10_R1.json was made at another trim point"):
         run(load_scenario("nominal"), bundle=ModelBundle.open(copy))
     shutil.copy(bundle.directory / "gains" / "K_t_Q10_R1.json", gain)
     (copy / "gains" / "K_t_Q10_R0.01.json").unlink()
+    write_manifest(copy)
     with pytest.raises(AftcError, match=r"K_t_Q10_R0.01.json not found"):
         run(load_scenario("paper-fig"), bundle=ModelBundle.open(copy))
 

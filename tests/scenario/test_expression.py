@@ -54,7 +54,27 @@ UNARY: dict[str, Callable[[np.float64], np.float64]] = {
     "abs": np.abs,
     "sign": np.sign,
 }
-FOLDED = {"min": np.minimum, "max": np.maximum}
+
+
+def _ieee_minimum(a: np.float64, b: np.float64) -> np.float64:
+    """IEEE 754-2019 minimum: NaN propagates, -0 is below +0 (np.minimum returns either)."""
+    if np.isnan(a) or np.isnan(b):
+        return np.float64(np.nan)
+    if a == b:
+        return a if np.signbit(a) else b
+    return a if a < b else b
+
+
+def _ieee_maximum(a: np.float64, b: np.float64) -> np.float64:
+    """IEEE 754-2019 maximum: NaN propagates, +0 is above -0."""
+    if np.isnan(a) or np.isnan(b):
+        return np.float64(np.nan)
+    if a == b:
+        return b if np.signbit(a) else a
+    return a if a > b else b
+
+
+FOLDED = {"min": _ieee_minimum, "max": _ieee_maximum}
 BINARY: dict[str, Callable[[np.float64, np.float64], np.float64]] = {
     "+": lambda a, b: a + b,
     "-": lambda a, b: a - b,

@@ -188,8 +188,14 @@ def _G_ok(G: object) -> bool | None:
     return None  # other expressions: test_disturbances.py
 
 
+# |x_i| limits of plant.envelope.Envelope (dv, dalpha, dq, dtheta, dh): x(0) beyond is refused
+_X0_LIMITS = (20.0, 6.0, math.inf, 15.0, 150.0)
+
+
 def _x0_ok(x0: object) -> bool:
-    return isinstance(x0, list) and len(x0) == 5 and all(_real(v) for v in x0)
+    if not (isinstance(x0, list) and len(x0) == 5 and all(_real(v) for v in x0)):
+        return False
+    return all(abs(v) <= lim for v, lim in zip(x0, _X0_LIMITS, strict=True))
 
 
 _TABLES: dict[str, dict[str, Callable[[object], bool | None]]] = {

@@ -22,6 +22,8 @@ import importlib
 import multiprocessing
 import os
 import signal
+import socket
+import struct
 import sys
 import threading
 import time
@@ -415,8 +417,19 @@ def run_pool(
 # Dask
 
 
+DASK_PROBE_TIMEOUT_S = 2.0  # an address: TCP connection and the scheduler's handshake
+DASK_CLIENT_TIMEOUT_S = 3.0  # then distributed.Client's own connection
+DASK_DEFAULT_PORT = 8786
+_HANDSHAKE_HEADER = struct.Struct("<Q")  # distributed's TCP frame: the message's length first
+_MAX_HANDSHAKE_BYTES = 1 << 24
+
+
 def _dask_client(scheduler: Any) -> tuple[Any, bool]:
-    """A ``distributed.Client`` for ``scheduler`` and whether it is ours to close."""
+    """A ``distributed.Client`` for ``scheduler`` and whether it is ours to close.
+
+    An address is probed first (:func:`probe_scheduler`), so that a closed port, a silent
+    listener or another server (HTTP) fails in about ``DASK_PROBE_TIMEOUT_S`` with one line
+    instead of hanging; then the client connects with ``DASK_CLIENT_TIMEOUT_S``."""
     try:
         from distributed import Client
     except ImportError:
@@ -426,11 +439,13 @@ def _dask_client(scheduler: Any) -> tuple[Any, bool]:
     if isinstance(scheduler, Client):
         return scheduler, False
     if isinstance(scheduler, str):
+        probe_scheduler(scheduler)
         try:
-            return Client(scheduler, timeout="20s"), True
-        except (OSError, TimeoutError, ValueError) as exc:
+            return Client(scheduler, timeout=f"{DASK_CLIENT_TIMEOUT_S:g}s"), True
+        except Exception as exc:  # OSError, TimeoutError, ValueError, a garbled reply
             raise AftcError(
-                f"cannot connect to the Dask scheduler {scheduler}: {one_line(exc)}"
+                f"cannot connect to the Dask scheduler {scheduler}: {type(exc).__name__}: "
+                f"{one_line(exc)}"
             ) from None
     if hasattr(scheduler, "scheduler_address"):
         return Client(scheduler), True
@@ -438,6 +453,85 @@ def _dask_client(scheduler: Any) -> tuple[Any, bool]:
         f"scheduler must be an address, a distributed.Client or a cluster, "
         f"not {type(scheduler).__name__}"
     )
+
+
+def probe_scheduler(address: str, timeout_s: float = DASK_PROBE_TIMEOUT_S) -> None:
+    """Refuse, within about ``timeout_s``, a ``tcp://`` address where no Dask scheduler
+    answers: no TCP connection, or a listener that does not send Dask's handshake (a
+    scheduler sends it as soon as it accepts). Other protocols (``tls://``, ``inproc://``,
+    ...) are left to the client's timeout.
+
+    Parameters
+    ----------
+    address : str
+        ``tcp://host:port``, or ``host:port``.
+    timeout_s : float
+        The time for the connection and the handshake together, s.
+
+    Raises
+    ------
+    AftcError
+        One line naming the address and what it did instead.
+    """
+    target = _tcp_host_port(address)
+    if target is None:
+        return
+    deadline = time.monotonic() + timeout_s
+    what = f"cannot connect to the Dask scheduler {address}"
+    try:
+        with socket.create_connection(target, timeout=timeout_s) as sock:
+            header = _read_exactly(sock, _HANDSHAKE_HEADER.size, deadline)
+    except TimeoutError:
+        raise AftcError(f"{what}: no connection within {timeout_s:g} s") from None
+    except OSError as exc:
+        raise AftcError(f"{what}: {exc.strerror or one_line(exc)}") from None
+    if len(header) < _HANDSHAKE_HEADER.size:
+        silent = time.monotonic() >= deadline
+        did = f"sent no Dask handshake within {timeout_s:g} s" if silent else "closed it"
+        raise AftcError(
+            f"{what}: the port accepts connections but {did} (is a Dask scheduler listening there?)"
+        )
+    (length,) = _HANDSHAKE_HEADER.unpack(header)
+    if not 0 < length <= _MAX_HANDSHAKE_BYTES:
+        raise AftcError(
+            f"{what}: the port answers, but not as a Dask scheduler (its first bytes are "
+            f"{header!r})"
+        )
+
+
+def _tcp_host_port(address: str) -> tuple[str, int] | None:
+    """(host, port) of a ``tcp://`` (or scheme-less) address; None for other protocols."""
+    scheme, sep, rest = address.partition("://")
+    if not sep:
+        scheme, rest = "tcp", address
+    if scheme != "tcp":
+        return None
+    host, colon, port = rest.rpartition(":")
+    if not colon or "]" in port:  # no port (or only an IPv6 literal's colons)
+        host, port = rest, str(DASK_DEFAULT_PORT)
+    host = host.strip("[]")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise AftcError(f"scheduler address {address!r}: expected tcp://host:port")
+    return host, int(port)
+
+
+def _read_exactly(sock: socket.socket, n: int, deadline: float) -> bytes:
+    """Up to ``n`` bytes from ``sock`` before ``deadline`` (time.monotonic); fewer when the
+    peer is silent until then or closes the connection first."""
+    data = b""
+    while len(data) < n:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            break
+        sock.settimeout(left)
+        try:
+            chunk = sock.recv(n - len(data))
+        except TimeoutError:
+            break
+        if not chunk:
+            break
+        data += chunk
+    return data
 
 
 def run_dask(

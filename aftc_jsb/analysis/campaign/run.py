@@ -4,6 +4,7 @@ and its dispersion figure (:mod:`.landing`)."""
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import time
@@ -21,18 +22,24 @@ from aftc_jsb.analysis.campaign.backends import (
     run_dask,
     run_pool,
 )
-from aftc_jsb.analysis.campaign.heatmap import map_files, plot_maps
+from aftc_jsb.analysis.campaign.heatmap import plot_maps
 from aftc_jsb.analysis.campaign.landing import (
+    LANDING_FILES,
     LandingSettings,
-    landing_files,
-    load_campaign,
+    parse_campaign,
     parse_landing,
     write_landing_outputs,
 )
 from aftc_jsb.analysis.campaign.plots import plot_campaign
-from aftc_jsb.analysis.campaign.spec import CampaignSpec, RunSpec, expand
+from aftc_jsb.analysis.campaign.spec import (
+    PLANT_CHOICES,
+    CampaignSpec,
+    RunSpec,
+    expand,
+    read_spec_file,
+)
 from aftc_jsb.analysis.campaign.table import build_table, has_ship
-from aftc_jsb.atomic import prepare_output_dir, write_atomic, write_json_atomic
+from aftc_jsb.atomic import prepare_output_dir, replace_as_set, write_atomic, write_json_atomic
 from aftc_jsb.errors import AftcError
 from aftc_jsb.interrupts import Interrupted
 from aftc_jsb.progress import progress as progress_bar
@@ -66,6 +73,13 @@ class RunProgress:
 
 
 OUTPUT_FILES = ("summary.parquet", "summary.csv", "campaign.png", "campaign.json")
+# every file a campaign may write in its folder: one set, replaced (or retired) together
+CAMPAIGN_FILES = (
+    *OUTPUT_FILES,
+    *(f"map_{plant}.png" for plant in PLANT_CHOICES if plant != "both"),
+    *LANDING_FILES,
+)
+VALIDATION_PROBES = 16  # runs parsed first, spread over the campaign (then the rest in order)
 
 
 def _tasks(
@@ -118,7 +132,7 @@ def _campaign(
     if isinstance(spec, CampaignSpec):
         parsed, landing = spec, parse_landing(None, spec, spec.source or spec.name)
     else:
-        parsed, landing = load_campaign(spec)
+        parsed, landing = parse_campaign(read_spec_file(spec), source=Path(spec))
     if landing_group is not None:
         where = parsed.source or parsed.name
         group = [landing_group] if isinstance(landing_group, str) else list(landing_group)
@@ -165,10 +179,10 @@ def run_campaign(
     timeout = spec.run_timeout_s if run_timeout_s is None else run_timeout_s
     if not (isinstance(timeout, int | float) and timeout > 0 and timeout < float("inf")):
         raise AftcError(f"run_timeout_s must be a number of seconds > 0, got {timeout!r}")
-    files = (*OUTPUT_FILES, *map_files(spec), *landing_files(spec))
-    out = prepare_output_dir(out_dir, files=files, what="campaign folder")
     runs = expand(spec)
     _check_acmi_runs(acmi_runs, runs, spec)
+    check_runs_parse(spec, runs)
+    out = prepare_output_dir(out_dir, files=CAMPAIGN_FILES, what="campaign folder")
     if save_logs or acmi_runs:
         prepare_output_dir(out / "runs", what="campaign folder")
     tasks = _tasks(spec, runs, out, save_logs, float(timeout), frozenset(acmi_runs))
@@ -202,6 +216,55 @@ def run_campaign(
     return df
 
 
+def check_runs_parse(spec: CampaignSpec, runs: list[RunSpec]) -> None:
+    """Refuse a campaign whose every run the scenario validation rejects, before any worker
+    starts (a parse in this process: no trim, no JSBSim). Parsing stops at the first run
+    that passes: :data:`VALIDATION_PROBES` runs spread over the campaign first, then the rest.
+
+    Parameters
+    ----------
+    spec : CampaignSpec
+        The campaign (its source names the refusal).
+    runs : list of RunSpec
+        Its expanded runs.
+
+    Raises
+    ------
+    AftcError
+        Every run fails; the message names the first failing run and its cause.
+    """
+    from aftc_jsb.scenario.parse import parse_scenario
+
+    first: tuple[RunSpec, str] | None = None
+    for run in _probe_order(runs):
+        try:
+            parse_scenario(copy.deepcopy(run.scenario), source=spec.source, default_name=run.run_id)
+            return
+        except Exception as exc:  # as the worker would report it
+            if first is None:
+                why = (
+                    one_line(exc)
+                    if isinstance(exc, AftcError)
+                    else f"{type(exc).__name__}: {one_line(exc)}"
+                )
+                first = (run, why)
+    if first is not None:
+        where = spec.source or spec.name
+        how_many = "the run fails" if len(runs) == 1 else f"all {len(runs)} runs fail"
+        raise AftcError(
+            f"{where}: {how_many} the scenario validation, none was started "
+            f"(run {first[0].run_id}: {first[1]})"
+        )
+
+
+def _probe_order(runs: list[RunSpec]) -> list[RunSpec]:
+    """The runs, :data:`VALIDATION_PROBES` evenly spread ones first."""
+    n = len(runs)
+    probes = sorted({i * n // VALIDATION_PROBES for i in range(min(n, VALIDATION_PROBES))})
+    chosen = set(probes)
+    return [runs[i] for i in probes] + [r for i, r in enumerate(runs) if i not in chosen]
+
+
 def _write_outputs(
     spec: CampaignSpec,
     df: pd.DataFrame,
@@ -213,25 +276,56 @@ def _write_outputs(
     landing: LandingSettings | None = None,
 ) -> None:
     """summary.parquet, summary.csv, campaign.png (if ``plot``), with a ship the landing
-    outputs (:func:`~.landing.write_landing_outputs`), and campaign.json."""
-    from aftc_jsb.sysid.streams import package_versions
-
-    t1 = time.perf_counter()
+    outputs (:func:`~.landing.write_landing_outputs`), and campaign.json, replacing the
+    folder's previous campaign as one set (:func:`aftc_jsb.atomic.replace_as_set`): the files
+    of :data:`CAMPAIGN_FILES` this set does not write (an interrupted campaign's figures, a
+    previous spec's maps) are retired with it; an interruption while writing leaves the
+    previous set whole."""
     try:
-        write_atomic(out / "summary.parquet", lambda tmp: df.to_parquet(tmp, index=False))
-        write_atomic(out / "summary.csv", lambda tmp: df.to_csv(tmp, index=False))
-        timing["write_s"] = time.perf_counter() - t1
-        if plot:
-            t2 = time.perf_counter()
-            plot_campaign(df, spec, out / "campaign.png")
-            if spec.plot.maps:
-                plot_maps(df, spec, out)
-            timing["plot_s"] = time.perf_counter() - t2
-        if landing is not None:
-            write_landing_outputs(df, spec, landing, out, plot=plot)
+        with replace_as_set(out, retire=CAMPAIGN_FILES) as stage:
+            _write_set(spec, df, stage, (backend, timing, t0), plot, landing)
     except OSError as exc:
         raise AftcError(f"cannot write the campaign outputs in {out}: {one_line(exc)}") from None
+
+
+def _write_set(
+    spec: CampaignSpec,
+    df: pd.DataFrame,
+    out: Path,
+    run_info: tuple[str, dict[str, float], float],
+    plot: bool,
+    landing: LandingSettings | None,
+) -> None:
+    """The files of :func:`_write_outputs`, written into ``out`` (the staging folder);
+    ``run_info``: the back end's label, the timing dict and the campaign's start time."""
+    backend, timing, t0 = run_info
+    t1 = time.perf_counter()
+    write_atomic(out / "summary.parquet", lambda tmp: df.to_parquet(tmp, index=False))
+    write_atomic(out / "summary.csv", lambda tmp: df.to_csv(tmp, index=False))
+    timing["write_s"] = time.perf_counter() - t1
+    if plot:
+        t2 = time.perf_counter()
+        plot_campaign(df, spec, out / "campaign.png")
+        if spec.plot.maps:
+            plot_maps(df, spec, out)
+        timing["plot_s"] = time.perf_counter() - t2
+    if landing is not None:
+        write_landing_outputs(df, spec, landing, out, plot=plot)
     timing["total_s"] = time.perf_counter() - t0
+    info = _campaign_info(spec, df, backend, timing, landing)
+    write_json_atomic(out / "campaign.json", json.loads(json.dumps(info, default=str)))
+
+
+def _campaign_info(
+    spec: CampaignSpec,
+    df: pd.DataFrame,
+    backend: str,
+    timing: dict[str, float],
+    landing: LandingSettings | None,
+) -> dict[str, Any]:
+    """campaign.json's content: spec, base scenario, counts, back end, timing, versions."""
+    from aftc_jsb.sysid.streams import package_versions
+
     status = df["status"].value_counts().to_dict()
     info = {
         "spec": spec.to_dict(),
@@ -244,7 +338,4 @@ def _write_outputs(
     }
     if landing is not None and has_ship(spec):
         info["landing"] = landing.to_dict()
-    try:
-        write_json_atomic(out / "campaign.json", json.loads(json.dumps(info, default=str)))
-    except OSError as exc:
-        raise AftcError(f"cannot write {out / 'campaign.json'}: {one_line(exc)}") from None
+    return info

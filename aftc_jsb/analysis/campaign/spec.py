@@ -27,7 +27,8 @@ from aftc_jsb.analysis.campaign.keypaths import (
 )
 from aftc_jsb.analysis.campaign.table import metric_columns
 from aftc_jsb.errors import AftcError
-from aftc_jsb.validate import check_keys, finite, integer, positive, read_toml
+from aftc_jsb.toml_limits import check_toml_tree, read_toml_bounded
+from aftc_jsb.validate import check_keys, finite, integer, positive
 
 PLANT_CHOICES = ("6dof", "linear", "both")
 SPEC_KEYS = (
@@ -173,7 +174,12 @@ class RunSpec:
 
 def load_spec(path: str | Path) -> CampaignSpec:
     """Read and validate a campaign spec file."""
-    return parse_spec(read_toml(path, "campaign spec"), source=Path(path))
+    return parse_spec(read_spec_file(path), source=Path(path))
+
+
+def read_spec_file(path: str | Path) -> dict[str, Any]:
+    """A campaign spec file as a dict, within the sizes of :mod:`aftc_jsb.toml_limits`."""
+    return read_toml_bounded(path, "campaign spec")
 
 
 def parse_spec(raw: dict[str, Any], source: str | Path | None = None) -> CampaignSpec:
@@ -185,8 +191,10 @@ def parse_spec(raw: dict[str, Any], source: str | Path | None = None) -> Campaig
 
     if not isinstance(raw, dict):
         raise AftcError(f"{where}: expected a table")
+    check_toml_tree(raw, where)
     check_keys(where, raw, SPEC_KEYS)
     name, description, plant, seed, duration = _scalars(raw, source, fail)
+    _check_planned_runs(_table(raw, "grid", fail), _table(raw, "random", fail), where)
     if "base" not in raw:
         raise fail("base", "missing (a scenario name or a path to a scenario TOML)")
     base_path = _resolve_base(raw["base"], source, fail)
@@ -226,6 +234,54 @@ def parse_spec(raw: dict[str, Any], source: str | Path | None = None) -> Campaig
     if spec.size > MAX_RUNS:
         raise AftcError(f"{where}: {spec.size} runs is more than the limit of {MAX_RUNS}")
     return replace(spec, plot=_parse_plot(_table(raw, "plot", fail), spec, where, fail))
+
+
+def planned_runs(grid: dict[str, Any], random: dict[str, Any]) -> dict[str, int]:
+    """The count of every axis of a spec's raw ``[grid]`` and ``[random]`` tables, from the
+    spec alone (no value generated): a list's length, a generator's ``n``, ``random.n``.
+
+    Parameters
+    ----------
+    grid, random : dict
+        The raw tables (a malformed entry counts 1; its validation names it later).
+
+    Returns
+    -------
+    dict
+        ``grid."<key>"`` and ``random.n`` -> count; the runs are their product.
+    """
+    counts = {f'grid."{key}"': _entry_count(entry) for key, entry in grid.items()}
+    n = random.get("n")
+    if random and isinstance(n, int) and not isinstance(n, bool) and n >= 1:
+        counts["random.n"] = n
+    return counts
+
+
+def _entry_count(entry: Any) -> int:
+    """The values one raw grid entry gives (1 when malformed)."""
+    if isinstance(entry, list):
+        return max(len(entry), 1)
+    if not isinstance(entry, dict):
+        return 1
+    values = entry.get("values")
+    if isinstance(values, list):
+        return max(len(values), 1)
+    for kind in GENERATORS:
+        args = entry.get(kind)
+        if isinstance(args, list) and len(args) == 3:
+            n = args[2]
+            if isinstance(n, int) and not isinstance(n, bool) and n >= 1:
+                return n
+    return 1
+
+
+def _check_planned_runs(grid: dict[str, Any], random: dict[str, Any], where: str) -> None:
+    """Refuse a spec of more than MAX_RUNS runs before any grid value is generated."""
+    counts = planned_runs(grid, random)
+    total = math.prod(counts.values())
+    if total > MAX_RUNS:
+        axes = " x ".join(f"{key}: {n:,}" for key, n in counts.items())
+        raise AftcError(f"{where}: {total:,} runs is more than the limit of {MAX_RUNS:,} ({axes})")
 
 
 def _checked(
@@ -299,7 +355,7 @@ def _resolve_base(base: Any, source: str | Path | None, fail: Fail) -> Path:
 
 def _read_base(path: Path, fail: Fail) -> dict[str, Any]:
     try:
-        return read_toml(path, "scenario file")
+        return read_toml_bounded(path, "scenario file")
     except AftcError as exc:
         raise fail("base", str(exc)) from None
 
