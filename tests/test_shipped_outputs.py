@@ -65,7 +65,8 @@ def _bundle_streams() -> dict[str, str]:
     from aftc_jsb.resources import bundle_dir
 
     data = bundle_dir().parent
-    return {d.name: ModelBundle.open(d).streams_sha256 for d in (data / "cvf", data / "cvf-carrier")}
+    bundles = (data / "cvf", data / "cvf-carrier")
+    return {d.name: ModelBundle.open(d).streams_sha256 for d in bundles}
 
 
 def write() -> None:
