@@ -57,7 +57,7 @@ def current_umask() -> int:
     return mask
 
 
-def honour_umask(path: str | os.PathLike, folder: bool = False) -> None:
+def honour_umask(path: str | os.PathLike[str], folder: bool = False) -> None:
     """Give ``path`` the mode a plain ``open()`` (``mkdir()``) would have given it."""
     os.chmod(path, (0o777 if folder else 0o666) & ~current_umask())
 
@@ -77,12 +77,12 @@ def _pid_alive(pid: int) -> bool:
 def is_stale_temp(name: str) -> bool:
     """Whether ``name`` is a temporary of ours left by a process of this host that is gone."""
     match = _TEMP_RE.match(name)
-    return bool(match) and match["host"] == _HOST and not _pid_alive(int(match["pid"]))
+    return match is not None and match["host"] == _HOST and not _pid_alive(int(match["pid"]))
 
 
-def clean_stale_temps(folder: str | os.PathLike) -> list[Path]:
+def clean_stale_temps(folder: str | os.PathLike[str]) -> list[Path]:
     """Remove the temporary files and folders of dead writers in ``folder``; returns them."""
-    removed = []
+    removed: list[Path] = []
     try:
         entries = [e for e in os.scandir(folder) if TEMP_MARK in e.name]
     except OSError:
@@ -136,7 +136,7 @@ def _prepare_dir(path: Path, label: str) -> None:
 
 
 def prepare_output_dir(
-    path: str | os.PathLike, files: Iterable[str] = (), what: str = "output folder"
+    path: str | os.PathLike[str], files: Iterable[str] = (), what: str = "output folder"
 ) -> Path:
     """Create the output folder ``path`` (and its parents) and check that it can be written to
     and that none of ``files`` inside it is a folder; fails with a one-line AftcError."""
@@ -149,7 +149,7 @@ def prepare_output_dir(
     return folder
 
 
-def prepare_output_file(path: str | os.PathLike, what: str = "output file") -> Path:
+def prepare_output_file(path: str | os.PathLike[str], what: str = "output file") -> Path:
     """Check that the file ``path`` can be written (atomically): it is not a folder or a special
     file, its folder exists (created if needed) and is writable. The file is not created."""
     target = Path(path)
@@ -166,7 +166,7 @@ def prepare_output_file(path: str | os.PathLike, what: str = "output file") -> P
 # writing
 
 
-def write_atomic(path: str | os.PathLike, writer: Callable[[Path], None]) -> Path:
+def write_atomic(path: str | os.PathLike[str], writer: Callable[[Path], object]) -> Path:
     """Call ``writer(tmp)`` on a temporary file beside ``path``, then rename it into place."""
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -184,19 +184,19 @@ def write_atomic(path: str | os.PathLike, writer: Callable[[Path], None]) -> Pat
     return target
 
 
-def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
+def write_text_atomic(path: str | os.PathLike[str], text: str) -> Path:
     """Write ``text`` to ``path`` atomically."""
     return write_atomic(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
-def write_json_atomic(path: str | os.PathLike, obj: Any) -> Path:
+def write_json_atomic(path: str | os.PathLike[str], obj: Any) -> Path:
     """Write ``obj`` as indented JSON to ``path`` atomically (NaN refused: it is not JSON)."""
     text = json.dumps(obj, indent=2, allow_nan=False) + "\n"
     return write_text_atomic(path, text)
 
 
 @contextlib.contextmanager
-def replace_as_set(folder: str | os.PathLike, retire: Iterable[str] = ()) -> Iterator[Path]:
+def replace_as_set(folder: str | os.PathLike[str], retire: Iterable[str] = ()) -> Iterator[Path]:
     """Yield a staging folder; write the new set of files there. On a normal exit they replace
     the files of the same names in ``folder`` as one set, and the names in ``retire`` that the
     new set does not have are removed (a stale file of the previous set). On an exception

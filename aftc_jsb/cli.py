@@ -21,7 +21,7 @@ from aftc_jsb.errors import AftcError, OutputError
 from aftc_jsb.sysid import DEFAULT_EPISODE_S
 
 if TYPE_CHECKING:
-    from aftc_jsb.loop.outputs import SavedRun
+    from aftc_jsb.analysis.run_files import SavedRun
     from aftc_jsb.pipeline import IdentifyResult
     from aftc_jsb.scenario.parse import Scenario
 
@@ -61,22 +61,20 @@ def cmd_check(args: argparse.Namespace) -> int:
 
 def cmd_identify(args: argparse.Namespace) -> int:
     """Trim -> linearise -> excite and log -> identify, into --out."""
-    from aftc_jsb.pipeline import trim_and_identify
+    from aftc_jsb.pipeline import FlightCondition, IdentifySettings, trim_and_identify
 
     _check_learned_gains(Path(args.out), args.replace)
     prepare_output_dir(args.out, files=bundle_files())
-    res = trim_and_identify(
-        args.aircraft,
-        args.speed_kt,
-        args.gamma_deg,
-        args.altitude_ft,
+    condition = FlightCondition(
+        args.aircraft, args.speed_kt, args.gamma_deg, args.altitude_ft, dt=args.dt
+    )
+    settings = IdentifySettings(
         duration_s=args.duration,
-        out=args.out,
-        seed=args.seed,
-        dt=args.dt,
         episode_s=None if args.one_flight else args.episode_s,
+        seed=args.seed,
         structured=not args.unstructured,
     )
+    res = trim_and_identify(condition, settings, out=args.out)
     _print_identification(res)
     return _identification_status(res)
 
@@ -135,13 +133,14 @@ def _print_identification(res: IdentifyResult) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """Run a scenario on the 6-DOF, the linear reference or both; write the outputs."""
-    _check_run_size(args)  # before the loop's modules load: refused in well under a second
-    from aftc_jsb.loop.outputs import RUN_FILES
-    from aftc_jsb.loop.runner import check_acmi, run_and_save
     from aftc_jsb.scenario.parse import load_scenario
 
+    scenario = load_scenario(args.scenario).with_timeout(args.timeout_s)  # before heavy imports
+    _check_run_size(args, scenario)  # before the loop's modules load: refused in under a second
+    from aftc_jsb.analysis.run_files import RUN_FILES, run_and_save
+    from aftc_jsb.loop.runner import check_acmi
+
     check_acmi(args.plant, args.acmi)
-    scenario = load_scenario(args.scenario).with_timeout(args.timeout_s)
     law = load_law_factory(args.law) if args.law else None
     prepare_output_dir(args.out, files=RUN_FILES)
     bundle = None
@@ -156,17 +155,15 @@ def cmd_run(args: argparse.Namespace) -> int:
     return max(_print_run(paths), _report_early_ends(result.terminations, args.out))
 
 
-def _check_run_size(args: argparse.Namespace) -> None:
+def _check_run_size(args: argparse.Namespace, scenario: Scenario) -> None:
     """Refuse a run too large for memory (:func:`aftc_jsb.loop.budget.check_run_budget`)
     when its rate is known without the bundle (``--rate-hz`` or the scenario's ``rate_hz``);
     at the bundle's rate the runner checks it, still before the trim and JSBSim."""
-    from aftc_jsb.loop.budget import check_run_budget
-    from aftc_jsb.loop.rungs import check_rate
-    from aftc_jsb.scenario.parse import load_scenario
-
-    scenario = load_scenario(args.scenario)
     rate = args.rate_hz if args.rate_hz is not None else scenario.rate_hz
     if rate is not None:
+        from aftc_jsb.loop.budget import check_run_budget
+        from aftc_jsb.loop.rungs import check_rate
+
         six = args.plant != "continuous"
         check_run_budget(scenario, 1.0 / check_rate(rate), six, six and args.acmi)
 
@@ -234,10 +231,15 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
     """The main job: trim, identify, learn K_t for every (Q, R) the scenarios use, run them."""
     from pathlib import Path
 
+    from aftc_jsb.analysis.run_files import run_and_save
     from aftc_jsb.carrier.ship import glide_path_of
     from aftc_jsb.learning.bundle import ModelBundle
-    from aftc_jsb.loop.runner import run_and_save
-    from aftc_jsb.pipeline import gain_requests, trim_and_identify
+    from aftc_jsb.pipeline import (
+        FlightCondition,
+        IdentifySettings,
+        gain_requests,
+        trim_and_identify,
+    )
     from aftc_jsb.scenario.parse import load_scenario
 
     scenarios = [load_scenario(name) for name in (args.scenario or DEFAULT_PIPELINE_SCENARIOS)]
@@ -253,18 +255,21 @@ def cmd_pipeline(args: argparse.Namespace) -> int:
     out = Path(args.out)
     bundle_dir = Path(args.bundle) if args.bundle else out / "bundle"
     _prepare_pipeline_outputs(out, bundle_dir, [] if args.no_run else scenarios)
-    res = trim_and_identify(
+    path_gamma_deg, path_speed_mps = glide_path_of(first.ship)
+    condition = FlightCondition(
         first.aircraft,
         first.speed_kt,
         first.gamma_deg,
         first.altitude_ft,
-        duration_s=args.duration,
-        out=bundle_dir,
-        seed=first.seed,
-        gains=gain_requests(scenarios),
-        episode_s=None if args.one_flight else args.episode_s,
-        path=glide_path_of(first.ship),
+        path_gamma_deg=path_gamma_deg,
+        path_speed_mps=path_speed_mps,
     )
+    settings = IdentifySettings(
+        duration_s=args.duration,
+        episode_s=None if args.one_flight else args.episode_s,
+        seed=first.seed,
+    )
+    res = trim_and_identify(condition, settings, out=bundle_dir, gains=gain_requests(scenarios))
     _print_identification(res)
     for path in res.gains:
         print(f"learned {path}")
@@ -289,7 +294,7 @@ PIPELINE_CARRIER = "carrier-airwake"  # the reference case, flown with its shipp
 def _pipeline_carrier(out: Path) -> int:
     """The paper's application to its end: the carrier approach in the air wake, to the deck
     (its own bundle: the shipped ``data/cvf-carrier``), with a Tacview file."""
-    from aftc_jsb.loop.runner import run_and_save
+    from aftc_jsb.analysis.run_files import run_and_save
     from aftc_jsb.scenario.parse import load_scenario
 
     sc = load_scenario(PIPELINE_CARRIER)
@@ -304,7 +309,7 @@ PIPELINE_LADDER_RATES = (120.0, 960.0)
 
 def _pipeline_ladder(scenario: Scenario, bundle: Any, out: Path) -> None:
     """The first scenario on every rung of the realism ladder (the main job's headline)."""
-    from aftc_jsb.analysis.ladder import run_ladder, write_ladder
+    from aftc_jsb.experiments.ladder import run_ladder, write_ladder
 
     print(f"== realism ladder of {scenario.name} (rates {PIPELINE_LADDER_RATES})")
     result = run_ladder(scenario, PIPELINE_LADDER_RATES, bundle)
@@ -326,7 +331,7 @@ def bundle_files() -> tuple[str, ...]:
 
 def _prepare_pipeline_outputs(out: Path, bundle_dir: Path, scenarios: Sequence[Scenario]) -> None:
     """Every folder the pipeline writes, checked (and created) before the work."""
-    from aftc_jsb.loop.outputs import RUN_FILES
+    from aftc_jsb.analysis.run_files import RUN_FILES
 
     prepare_output_dir(bundle_dir, files=bundle_files(), what="bundle folder")
     for sc in scenarios:
@@ -345,23 +350,22 @@ def _numbers(text: str, name: str) -> list[float]:
 
 def cmd_compare(args: argparse.Namespace) -> int:
     """Sweep x(0) (and fault severity) on both plants; validity table and report.md."""
-    from aftc_jsb.analysis.compare import compare
+    from aftc_jsb.experiments.compare import SweepSettings, compare
 
     prepare_output_dir(args.out)
-    result = compare(
-        args.scenario,
+    settings = SweepSettings(
         scales=_numbers(args.scale, "--scale"),
         fault_scales=None
         if args.fault_scale is None
         else _numbers(args.fault_scale, "--fault-scale"),
-        out=args.out,
         plant_models=args.model,
         with_and_without_faults=not args.faults_only,
-        overrides=None if args.duration is None else {"duration_s": args.duration},
         drift_baseline=not args.no_drift_baseline,
         threshold=args.threshold,
         figures=not args.no_figures,
     )
+    overrides = None if args.duration is None else {"duration_s": args.duration}
+    result = compare(args.scenario, settings, out=args.out, overrides=overrides)
     for (model, faults), env in result.envelopes.items():
         env_r = result.envelopes_drift_removed.get((model, faults))
         print(
@@ -375,7 +379,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_ladder(args: argparse.Namespace) -> int:
     """The scenario on every rung of the realism ladder and rate; ladder.json, report.md."""
-    from aftc_jsb.analysis.ladder import run_ladder, write_ladder
+    from aftc_jsb.experiments.ladder import run_ladder, write_ladder
     from aftc_jsb.learning.bundle import ModelBundle
     from aftc_jsb.scenario.parse import load_scenario
 
@@ -405,19 +409,17 @@ def _print_ladder_rows(rows: list[dict[str, Any]]) -> None:
 
 def cmd_campaign(args: argparse.Namespace) -> int:
     """Expand a campaign spec into runs, execute them in parallel, collect one table."""
-    from aftc_jsb.analysis.campaign import run_campaign
+    from aftc_jsb.experiments.campaign import CampaignSettings, run_campaign
 
     prepare_output_dir(args.out)
-    table = run_campaign(
-        args.spec,
-        args.out,
+    settings = CampaignSettings(
         workers=args.workers,
-        scheduler=args.scheduler,
+        run_timeout_s=args.run_timeout,
         progress=not args.quiet,
         save_logs=args.save_logs,
-        run_timeout_s=args.run_timeout,
         acmi_runs=[r for r in (args.acmi or "").split(",") if r],
     )
+    table = run_campaign(args.spec, args.out, settings, scheduler=args.scheduler)
     failed = int((table["status"] != "ok").sum()) if "status" in table else 0
     print(f"{len(table)} runs, {failed} failed; wrote {args.out}")
     if failed:  # the table is written; the exit code says that rows failed

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from aftc_jsb.atomic import prepare_output_file
@@ -41,20 +42,23 @@ def matrix_arg(text: str | None, size: int, default: float, name: str) -> np.nda
 
 def cmd_learn(args: argparse.Namespace) -> int:
     """Learn K_t from logged streams; print it beside the model-based K."""
+    for text, name in ((args.q, "q"), (args.r, "r")):
+        if text is not None:
+            weight_values(text, name)  # before any work (and before the learners' imports)
+    _integral_weight_value(args.integral_weight)
+    if args.out:
+        prepare_output_file(args.out)
+    if not Path(args.streams).exists():  # as sysid.streams.load says, before its imports
+        raise AftcError(f"streams folder {Path(args.streams)} not found")
+    from aftc_jsb.sysid.streams import load
+
+    meta = load(args.streams).metadata
     import numpy as np
 
     from aftc_jsb.learning import load_gain_matrix, relative_gain_error
     from aftc_jsb.learning.bundle import save_gain
     from aftc_jsb.pipeline import learn_gain, model_gain_for
-    from aftc_jsb.sysid.streams import load
 
-    for text, name in ((args.q, "q"), (args.r, "r")):
-        if text is not None:
-            weight_values(text, name)  # before any work
-    _integral_weight_value(args.integral_weight)
-    if args.out:
-        prepare_output_file(args.out)
-    meta = load(args.streams).metadata
     n, m = len(meta["state_names"]), len(meta["input_names"])
     integral = _integral_arg(args.integral, meta["state_names"])
     Q = matrix_arg(args.q, n, 10.0, "q")
@@ -99,7 +103,7 @@ def _integral_arg(texts: list[str] | str | None, states: list[str]) -> tuple[str
 
 def _integral_weight(Q: np.ndarray, integral: tuple[str, ...], weight: float | None) -> np.ndarray:
     """Q on xi = [x; z]: diag(Q, weight I_q) (default weight: DEFAULT_Z_WEIGHT); Q without z."""
-    from aftc_jsb.learning.augmented import DEFAULT_Z_WEIGHT, augmented_q
+    from aftc_jsb.learning.weights import DEFAULT_Z_WEIGHT, augmented_q
 
     if weight is not None and not integral:
         raise AftcError("--integral-weight applies only with --integral")

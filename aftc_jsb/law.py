@@ -1,11 +1,13 @@
 """The control-law interface and the built-in laws (users' own laws import from here).
 
-Re-exported from :mod:`aftc_jsb.loop.law`.
+The declared public API, re-exported from :mod:`aftc_jsb.loop.law` (the package itself imports
+that module, never this one).
 """
 
 from aftc_jsb.loop.law import (
     DEFAULT_BOUND,
     AdaptiveLaw,
+    AdaptiveSettings,
     ConstantGamma,
     ControlLaw,
     ExpGamma,
@@ -18,6 +20,7 @@ from aftc_jsb.loop.law import (
 __all__ = [
     "DEFAULT_BOUND",
     "AdaptiveLaw",
+    "AdaptiveSettings",
     "ConstantGamma",
     "ControlLaw",
     "ExpGamma",

@@ -8,7 +8,7 @@ folder (see :mod:`aftc_jsb.learning.bundle`).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -23,6 +23,9 @@ from aftc_jsb.learning import LearnResult, build_learning_data, learn, model_bas
 from aftc_jsb.learning import bundle as bnd
 from aftc_jsb.learning import manifest as mf
 from aftc_jsb.learning.augmented import augmented_model, learn_augmented
+from aftc_jsb.learning.settings import learner_options
+from aftc_jsb.learning.solve import Learner
+from aftc_jsb.paper import Channels
 from aftc_jsb.plant.coords import STATE_NAMES, paper_coordinates
 from aftc_jsb.plant.linear_plant import discretize, simulate
 from aftc_jsb.plant.linearize import LinearModel, jacobian
@@ -41,6 +44,7 @@ from aftc_jsb.sysid.streams import PARQUET_RECORD, Streams, check_length, collec
 from aftc_jsb.sysid.streams import load as load_streams
 from aftc_jsb.sysid.streams import save as save_streams
 from aftc_jsb.sysid.structured import StructuredFit, identify_through_integrators, kinematic_rows
+from aftc_jsb.validate import settings_from_dict
 
 # Behaviour policy during data collection: a mild LQR on the Jacobian keeps the near-zero
 # height mode and the phugoid bounded; off-policy learning allows any behaviour policy.
@@ -52,10 +56,6 @@ BEHAVIOUR_POLICY = f"LQR Q={BEHAVIOUR_Q:g} I, R={BEHAVIOUR_R:g} I on the Jacobia
 # phases spread the low tones over the whole descent (a Schroeder sweep bunches them).
 EXCITATION_AMPLITUDE = {"de": 1.0, "dc": 2.0, "dp": 8.0}
 EXCITATION_BAND_HZ = (0.01, 2.0)
-# Learner settings measured best on cvf streams (benchmarks/bench_learning_6dof.py): a smooth
-# window with trapezoid quadrature over 0.4 s intervals (1.6 % gain error for R = I, 1.1 % for
-# R = 0.01 I, against 5.8 % and 10.4 % with the box window and automatic intervals).
-LEARNER = {"window": "smooth", "quadrature": "trapezoid", "interval_frames": 48}
 STEP_S = 12.0
 
 
@@ -115,43 +115,98 @@ def behaviour_gain(model: LinearModel) -> np.ndarray:
     return np.linalg.solve(BEHAVIOUR_R * np.eye(m), Bm.T @ P)
 
 
+@dataclass(frozen=True)
+class FlightCondition:
+    """Where the aircraft is trimmed, linearised and identified.
+
+    Parameters
+    ----------
+    aircraft : str
+        A shipped aircraft (``cvf``, ``F4N``, ``A4``).
+    speed_kt, gamma_deg, altitude_ft : float, optional
+        Calibrated airspeed, flight-path angle and altitude of the glide-slope trim (None: the
+        aircraft's approach condition).
+    dt : float
+        The frame time, s.
+    path_gamma_deg : float, optional
+        The path dh is measured from (a ship's glide slope,
+        :func:`aftc_jsb.carrier.ship.glide_path_of`); None: the trimmed path.
+    path_speed_mps : float
+        The speed of that path's reference point (a ship's), m/s.
+    """
+
+    aircraft: str = "cvf"
+    speed_kt: float | None = None
+    gamma_deg: float | None = None
+    altitude_ft: float | None = None
+    dt: float = DEFAULT_DT
+    path_gamma_deg: float | None = None
+    path_speed_mps: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON dict of every field."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any]) -> FlightCondition:
+        """Inverse of :meth:`to_dict`; missing fields take their defaults, unknown ones are
+        refused."""
+        return settings_from_dict(cls, raw, "flight condition")
+
+
+@dataclass(frozen=True)
+class IdentifySettings:
+    """How the identification streams are flown and fitted.
+
+    Parameters
+    ----------
+    duration_s : float
+        Total length of the excited streams, s.
+    episode_s : float, optional
+        Cut them into episodes of this length, each from the restored trim point (None: one
+        flight).
+    seed : int
+        Seed of the first episode's multisine (episode i: seed + i).
+    structured : bool
+        Write the structured fit (dtheta' = dq and the glide-path dh' imposed, the dynamic
+        rows through JSBSim's integrators) as the identified model, else the free fit; both
+        are reported in identification.json.
+    """
+
+    duration_s: float = 120.0
+    episode_s: float | None = DEFAULT_EPISODE_S
+    seed: int = 0
+    structured: bool = True
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON dict of every field."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any]) -> IdentifySettings:
+        """Inverse of :meth:`to_dict`; missing fields take their defaults, unknown ones are
+        refused."""
+        return settings_from_dict(cls, raw, "identify settings")
+
+
 def trim_and_identify(
-    aircraft: str = "cvf",
-    speed_kt: float | None = None,
-    gamma_deg: float | None = None,
-    altitude_ft: float | None = None,
-    duration_s: float = 120.0,
+    condition: FlightCondition = FlightCondition(),
+    settings: IdentifySettings = IdentifySettings(),
     out: str | Path = "out/bundle",
-    seed: int = 0,
-    dt: float = DEFAULT_DT,
     gains: Sequence[tuple[Any, ...]] = (),
-    episode_s: float | None = DEFAULT_EPISODE_S,
-    structured: bool = True,
-    path: tuple[float | None, float] = (None, 0.0),
 ) -> IdentifyResult:
-    """Trim at frame time ``dt``, linearise, excite and log, identify, learn K_t for each
+    """Trim at ``condition``, linearise, excite and log, identify, learn K_t for each
     ``(Q, [R, ...])`` or ``(Q, [R, ...], integral)`` of ``gains`` (:func:`gain_requests`): a
     new bundle, built beside ``out`` and swapped in whole.
 
-    ``episode_s`` cuts the ``duration_s`` of data into episodes of that length, each from the
-    restored trim point (None: one flight). A flight that would reach the ground is refused
-    before flying. ``structured`` (default) writes the structured fit (dtheta' = dq and the
-    glide-path dh' imposed, the dynamic rows through JSBSim's integrators) as the identified
-    model, else the free fit; both are reported in identification.json.
-
-    When collection stops early the bundle is left as it was and the streams are kept in
-    ``<out>.stopped/streams`` (for ``learn --allow-partial``).
-
-    ``path``: (path_gamma_deg, path_speed_mps) of the path dh is measured from (a ship's glide
-    slope, :func:`aftc_jsb.carrier.ship.glide_path_of`); the default is the trimmed path.
+    A flight that would reach the ground is refused before flying. When collection stops
+    early the bundle is left as it was and the streams are kept in ``<out>.stopped/streams``
+    (for ``learn --allow-partial``).
     """
     out = Path(out)
-    check_length(duration_s, dt)  # before any work: a one-line refusal, no allocation
+    check_length(settings.duration_s, condition.dt)  # before any work: a one-line refusal
     with mf.staged(out) as stage:
-        condition = (speed_kt, gamma_deg, altitude_ft)
-        res = _identify_into(
-            stage, out, aircraft, condition, (duration_s, episode_s), seed, dt, structured, path
-        )
+        res = _identify_into(stage, out, condition, settings)
         mf.write_manifest(stage)
         learned = []
         for request in gains:
@@ -169,21 +224,17 @@ def stopped_streams_dir(out: str | Path) -> Path:
 
 
 def _identify_into(
-    out: Path,
-    final: Path,
-    aircraft: str,
-    condition: tuple[float | None, float | None, float | None],
-    durations: tuple[float, float | None],
-    seed: int,
-    dt: float,
-    structured: bool = False,
-    path: tuple[float | None, float] = (None, 0.0),
+    out: Path, final: Path, condition: FlightCondition, settings: IdentifySettings
 ) -> IdentifyResult:
-    """Trim, linearise, excite and log, identify; write everything into ``out``."""
-    point = trim(aircraft, *condition, dt=dt)
-    point = dataclasses.replace(point, path_gamma_deg=path[0], path_speed_mps=path[1])
+    """Trim, linearise, excite and log, identify; write everything into ``out`` (``final``:
+    the bundle's own folder, named in a refusal)."""
+    c = condition
+    point = trim(c.aircraft, c.speed_kt, c.gamma_deg, c.altitude_ft, dt=c.dt)
+    point = dataclasses.replace(
+        point, path_gamma_deg=c.path_gamma_deg, path_speed_mps=c.path_speed_mps
+    )
     jac = jacobian(point)
-    streams = collect_streams(point, jac, *durations, seed=seed)
+    streams = collect_streams(point, jac, settings.duration_s, settings.episode_s, settings.seed)
     if streams.termination != "completed":
         kept = save_streams(streams, stopped_streams_dir(final))
         raise AftcError(
@@ -193,7 +244,7 @@ def _identify_into(
     point.save_json(out / bnd.TRIM_FILE)
     save_streams(streams, out / bnd.STREAMS_DIR)
     fit, sfit = fit_streams(point, jac, streams)
-    if structured:
+    if settings.structured:
         fit = sfit.model
     ident = identified_model(fit, point, streams)
     jac.save_json(out / bnd.JACOBIAN_FILE)
@@ -221,9 +272,9 @@ def fit_streams(
     """The unstructured fit and the structured one (kinematic rows imposed, the dynamic rows
     through JSBSim's integrators), per episode."""
     _, X, U = streams.arrays()
-    names = {"state_names": STATE_NAMES, "input_names": jac.input_names, "units": jac.units}
+    channels = Channels(STATE_NAMES, jac.input_names, jac.units)
     episodes = streams.episodes()
-    fit = identify(X, U, point.dt, episodes=episodes, **names)
+    fit = identify(X, U, point.dt, episodes=episodes, channels=channels)
     vt0 = paper_coordinates(point).vt0_mps
     rows = kinematic_rows(vt0, point.gamma_deg, m=len(U[0]), path_gamma_deg=point.path_gamma_deg)
     scheme = streams.integrators()
@@ -296,7 +347,10 @@ def identified_model(fit: IdentifiedModel, point: TrimPoint, streams: Streams) -
     )
 
 
-def _identification_report(jac, ident, fit, comparison) -> dict[str, Any]:  # noqa: ANN001
+def _identification_report(
+    jac: LinearModel, ident: LinearModel, fit: IdentifiedModel, comparison: dict[str, Any]
+) -> dict[str, Any]:
+    """identification.json's modes, eigenvalue comparison and fit statistics (plain JSON)."""
     from aftc_jsb.sysid.modes import classify_longitudinal_modes
 
     def jsonable(v: Any) -> Any:
@@ -375,11 +429,9 @@ def learn_gain(
         t,
         X,
         U,
-        **_learner_settings(float(meta["dt"])),
+        learner_options(float(meta["dt"])),
         episodes=streams.episodes(),
-        state_names=meta["state_names"],
-        input_names=meta["input_names"],
-        units=meta["units"],
+        channels=Channels(meta["state_names"], meta["input_names"], meta["units"]),
         provenance={
             "streams": str(Path(streams_dir)),
             "trim_point": meta["trim_point"],
@@ -417,19 +469,11 @@ def learn_integral_gain(
     }
     if partial is not None:
         extra["partial_streams"] = partial
-    result = learn_augmented(
-        streams, Q_aug, R, integral, method=method, K0=K0,
-        data_options=_learner_settings(float(meta["dt"])), provenance=extra,
-    )  # fmt: skip
+    learner = Learner(method, K0, data=learner_options(float(meta["dt"])))
+    result = learn_augmented(streams, Q_aug, R, integral, learner=learner, provenance=extra)
     if partial is not None:
         result.notes.append(f"learned from streams that stopped early: {partial['termination']}")
     return result
-
-
-def _learner_settings(dt: float) -> dict[str, Any]:
-    """LEARNER with its interval kept at the same length in seconds at frame time ``dt``."""
-    frames = max(int(round(LEARNER["interval_frames"] * DEFAULT_DT / dt)), 2)
-    return {**LEARNER, "interval_frames": frames}
 
 
 def behaviour_k0(meta: dict[str, Any], where: str | Path) -> np.ndarray:

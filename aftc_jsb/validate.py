@@ -2,16 +2,22 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
 from aftc_jsb.errors import AftcError
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+Settings = TypeVar("Settings", bound="DataclassInstance")
 
 
 def read_toml(path: str | Path, what: str = "file") -> dict[str, Any]:
@@ -35,6 +41,29 @@ def check_keys(where: str, given: Iterable[str], allowed: Iterable[str]) -> None
         raise AftcError(
             f"{where}: unknown key(s) {', '.join(unknown)} (allowed: {', '.join(allowed)})"
         )
+
+
+def settings_from_dict(cls: type[Settings], raw: Any, what: str) -> Settings:
+    """A settings dataclass from a plain dict (its ``to_dict()``, a TOML or JSON table).
+
+    Parameters
+    ----------
+    cls : type
+        The dataclass.
+    raw : Mapping
+        Field name to value; missing fields take their defaults.
+    what : str
+        How the refusal names the table.
+
+    Returns
+    -------
+    cls
+        ``cls(**raw)``, else one AftcError for a value that is not a table or an unknown key.
+    """
+    if not isinstance(raw, Mapping):
+        raise AftcError(f"{what} must be a table, got {type(raw).__name__}")
+    check_keys(what, raw, [f.name for f in dataclasses.fields(cls)])
+    return cls(**raw)
 
 
 def require_keys(where: str, given: Mapping[str, Any], required: Iterable[str]) -> None:
@@ -68,6 +97,35 @@ def nonnegative(name: str, value: Any) -> float:
     if v < 0.0:
         raise AftcError(f"{name} must be >= 0, got {v}")
     return v
+
+
+def check_limit(value: float | None, what: str = "timeout_s") -> float | None:
+    """``value`` as a wall-clock limit in seconds: None (no limit) or positive and finite.
+
+    Parameters
+    ----------
+    value : float or None
+        The limit, s.
+    what : str
+        Its name in the error message.
+
+    Returns
+    -------
+    float or None
+        The checked limit.
+
+    Raises
+    ------
+    AftcError
+        Not a positive finite number.
+    """
+    if value is None:
+        return None
+    ok = isinstance(value, int | float) and not isinstance(value, bool)
+    if not ok or not (math.isfinite(value) and value > 0.0):
+        raise AftcError(f"{what}: a wall-clock limit must be a positive finite number of s, "
+                        f"got {value!r}")  # fmt: skip
+    return float(value)
 
 
 def integer(

@@ -8,7 +8,7 @@ Reported per worker count: end to end (pool start, warm-up, runs, table; no figu
 execution phase alone (workers already warm), and the mean time of one run inside a worker.
 A serial in-process loop over the same runs gives the per-run cost without any pool.
 
-Workers run with one BLAS thread (aftc_jsb.analysis.campaign.limit_blas_threads, through
+Workers run with one BLAS thread (aftc_jsb.experiments.campaign.limit_blas_threads, through
 threadpoolctl): with OpenBLAS's default of one thread per core, an idle BLAS thread spins after
 every call, so each run kept a second core busy (user time twice the wall time) and two workers
 gained nothing (speed-up 0.8-1.0 on this 2-core machine before the limit, 1.7-2.0 after).
@@ -32,7 +32,8 @@ from typing import Any
 
 import numpy as np
 
-from aftc_jsb.analysis.campaign import (
+from aftc_jsb.experiments.campaign import (
+    CampaignSettings,
     CampaignSpec,
     execute_run,
     expand,
@@ -62,7 +63,11 @@ def one(spec: CampaignSpec, workers: int, start_method: str | None) -> dict[str,
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         df = run_campaign(
-            spec, tmp, workers=workers, progress=False, plot=False, start_method=start_method
+            spec,
+            tmp,
+            CampaignSettings(
+                workers=workers, progress=False, plot=False, start_method=start_method
+            ),
         )
         total = time.perf_counter() - t0
         info = json.loads((Path(tmp) / "campaign.json").read_text())

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from aftc_jsb.analysis.campaign import CampaignSpec, parse_spec, run_campaign
+from aftc_jsb.experiments.campaign import CampaignSettings, CampaignSpec, parse_spec, run_campaign
 
 SEA_STATE_4 = {  # Int. J. Aerospace Eng. 2019, 6917393, Table 2 (see carrier-deck-motion.toml)
     "pitch_amplitude_deg": [0.5162],
@@ -79,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(args.out) if args.out else Path(tmp)
         t0 = time.perf_counter()
-        df = run_campaign(spec, out, workers=args.workers, progress=False)
+        df = run_campaign(spec, out, CampaignSettings(workers=args.workers, progress=False))
         total = time.perf_counter() - t0
         info = json.loads((out / "campaign.json").read_text(encoding="utf-8"))
         table = (out / "landing_table.md").read_text(encoding="utf-8")

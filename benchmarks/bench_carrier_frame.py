@@ -36,7 +36,7 @@ def bare_frame(bundle: ModelBundle, frames: int) -> float:
 
 def loop_frame(scenario: Scenario, bundle: ModelBundle) -> tuple[float, int]:
     """Per-frame CPU time of the 6-DOF loop (set-up excluded) and the frames flown."""
-    loop = prepare_loop(scenario, "6dof", bundle)
+    loop = prepare_loop(scenario, bundle=bundle, plant="6dof")
     start = time.process_time()
     count = loop.run()
     return (time.process_time() - start) / max(count, 1), count

@@ -34,16 +34,16 @@ def bare_frame(bundle: ModelBundle, frames: int) -> float:
     return (time.process_time() - start) / frames
 
 
-def loop_frame(scenario, bundle, plants) -> tuple[float, int]:  # noqa: ANN001
+def loop_frame(scenario, bundle, plants) -> tuple[float, int]:
     """Per-frame CPU time of the closed loop (set-up excluded) and the frames run."""
     plant = "both" if len(plants) == 2 else plants[0]
-    loop = prepare_loop(scenario, plant, bundle)
+    loop = prepare_loop(scenario, bundle=bundle, plant=plant)
     start = time.process_time()
     count = loop.run()
     return (time.process_time() - start) / max(count, 1), count
 
 
-def side_by_side(scenario, bundle, plants, repeats: int) -> tuple[float, float, int]:  # noqa: ANN001
+def side_by_side(scenario, bundle, plants, repeats: int) -> tuple[float, float, int]:
     """Best bare and best closed-loop per-frame times over interleaved repeats."""
     frames = int(round(scenario.duration_s / bundle.trim_point.dt))
     bare, loop, count = float("inf"), float("inf"), 0

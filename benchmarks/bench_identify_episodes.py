@@ -18,7 +18,8 @@ import time
 import numpy as np
 
 from aftc_jsb.learning import build_learning_data, learn, model_based_gain, relative_gain_error
-from aftc_jsb.pipeline import _learner_settings, collect_streams, fit_streams
+from aftc_jsb.learning.settings import learner_options
+from aftc_jsb.pipeline import collect_streams, fit_streams
 from aftc_jsb.plant.linearize import jacobian
 from aftc_jsb.plant.trim import trim
 from aftc_jsb.sysid.episodes import altitude_band
@@ -36,7 +37,7 @@ def _mode(A: np.ndarray, name: str) -> complex:
     return complex(np.atleast_1d(mode["eigenvalues"])[0]) if mode else complex("nan")
 
 
-def _row(point, jac, episode_s: float | None, seed: int) -> dict:  # noqa: ANN001
+def _row(point, jac, episode_s: float | None, seed: int) -> dict:
     """Fly, identify and learn once; errors against the Jacobian."""
     t0 = time.perf_counter()
     streams = collect_streams(point, jac, TOTAL_S, episode_s, seed=seed)
@@ -57,7 +58,7 @@ def _row(point, jac, episode_s: float | None, seed: int) -> dict:  # noqa: ANN00
     out["path"] = (path["ref"].real, path["id"].real, ci["re_95"])
     out["band_ft"] = altitude_band(streams.frame)
     t0 = time.perf_counter()
-    data = build_learning_data(t, X, U, **_learner_settings(point.dt), episodes=ep)
+    data = build_learning_data(t, X, U, learner_options(point.dt), episodes=ep)
     for label, r in RS.items():
         R = r * np.eye(m)
         result = learn(data, Q, R)
@@ -85,7 +86,7 @@ def main() -> None:
     for episode_s, seed in ((e, s) for e in EPISODES for s in seeds):
         try:
             r = _row(point, jac, episode_s, seed)
-        except Exception as exc:  # noqa: BLE001 - a benchmark row reports its failure
+        except Exception as exc:
             print(f"{episode_s!s:>9} {seed:4d}  failed: {exc}")
             continue
         ref, got, half = r["path"]

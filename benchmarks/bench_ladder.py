@@ -19,7 +19,7 @@ import time
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from aftc_jsb.analysis.ladder import run_ladder
+from aftc_jsb.experiments.ladder import run_ladder
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.continuous import ContinuousPlant
 from aftc_jsb.loop.outputs import RunLog
@@ -30,7 +30,7 @@ from aftc_jsb.resources import bundle_dir
 from aftc_jsb.scenario.parse import load_scenario
 
 
-def states(result, plant: str) -> np.ndarray:  # noqa: ANN001
+def states(result, plant: str) -> np.ndarray:
     return result.log[[f"{plant}.x_{s}" for s in STATE_NAMES]].to_numpy()
 
 

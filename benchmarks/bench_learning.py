@@ -17,6 +17,7 @@ from scipy.linalg import solve_continuous_are
 
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import build_learning_data, learn, relative_gain_error
+from aftc_jsb.learning.settings import DataOptions
 from aftc_jsb.learning.synthetic import (
     approach_aircraft,
     exact_learning_data,
@@ -26,12 +27,7 @@ from aftc_jsb.learning.synthetic import (
 )
 
 DT = 1.0 / 120.0
-SMOOTH = {
-    "window": "smooth",
-    "quadrature": "trapezoid",
-    "interval_frames": 120,
-    "stride_frames": 30,
-}
+SMOOTH = DataOptions(window="smooth", quadrature="trapezoid", interval_frames=120, stride_frames=30)
 
 
 def care_gain(A: np.ndarray, B: np.ndarray, Q: np.ndarray, R: np.ndarray) -> np.ndarray:
@@ -72,13 +68,16 @@ def accuracy(name: str, A: np.ndarray, B: np.ndarray) -> None:
             ("(a) exact integrals", exact_learning_data(A, B, DT, c["streams"])),
             (
                 "(b) 120 Hz, trapezoid",
-                build_learning_data(c["t"], c["X"], c["U"], quadrature="trapezoid"),
+                build_learning_data(c["t"], c["X"], c["U"], DataOptions(quadrature="trapezoid")),
             ),
             ("(b) 120 Hz, corrected (dflt)", build_learning_data(c["t"], c["X"], c["U"])),
             (
                 "(b) 120 Hz, smooth window",
                 build_learning_data(
-                    c["t"], c["X"], c["U"], window="smooth", interval_frames=120, stride_frames=30
+                    c["t"],
+                    c["X"],
+                    c["U"],
+                    DataOptions(window="smooth", interval_frames=120, stride_frames=30),
                 ),
             ),
         ]
@@ -104,7 +103,13 @@ def sensitivity(A: np.ndarray, B: np.ndarray) -> None:
     Q, R = 10.0 * np.eye(n), np.eye(m)
     ref = care_gain(A, B, Q, R)
 
-    def vi_err(c: dict, noise: float = 0.0, absolute: bool = False, seed: int = 5, **kw) -> str:
+    def vi_err(
+        c: dict,
+        noise: float = 0.0,
+        absolute: bool = False,
+        seed: int = 5,
+        options: DataOptions | None = None,
+    ) -> str:
         X, U = c["X"], c["U"]
         if noise:
             rng = np.random.default_rng(seed)
@@ -113,7 +118,7 @@ def sensitivity(A: np.ndarray, B: np.ndarray) -> None:
             X = X + sx * rng.normal(size=X.shape)
             U = U + su * rng.normal(size=U.shape)
         try:
-            K = learn(build_learning_data(c["t"], X, U, **kw), Q, R).K
+            K = learn(build_learning_data(c["t"], X, U, options), Q, R).K
             return f"{relative_gain_error(K, ref):9.2e}"
         except AftcError as exc:
             return f"refused: {str(exc)[:50]}"
@@ -121,7 +126,7 @@ def sensitivity(A: np.ndarray, B: np.ndarray) -> None:
     print("\n-- VI error vs data length (noise-free | 1 % noise, box | 1 % noise, smooth) --")
     for sec in (10, 20, 60, 120):
         c = plant_case(A, B, seconds=sec)
-        print(f"{sec:5d} s  {vi_err(c)} | {vi_err(c, 0.01)} | {vi_err(c, 0.01, **SMOOTH)}")
+        print(f"{sec:5d} s  {vi_err(c)} | {vi_err(c, 0.01)} | {vi_err(c, 0.01, options=SMOOTH)}")
     print("\n-- VI error vs excitation amplitude (absolute noise 0.005 per channel) --")
     for amp in (0.1, 0.3, 1.0, 3.0):
         c = plant_case(A, B, amp=amp)
@@ -129,13 +134,14 @@ def sensitivity(A: np.ndarray, B: np.ndarray) -> None:
     print("\n-- VI error vs interval length (60 s; noise-free | 1 % noise) --")
     c = plant_case(A, B)
     for L in (6, 12, 30, 60, 90):
+        opt = DataOptions(interval_frames=L)
         print(
-            f"{L:3d} frames ({L * DT:5.3f} s)  {vi_err(c, interval_frames=L)} | "
-            f"{vi_err(c, 0.01, interval_frames=L)}"
+            f"{L:3d} frames ({L * DT:5.3f} s)  {vi_err(c, options=opt)} | "
+            f"{vi_err(c, 0.01, options=opt)}"
         )
     print("\n-- VI error vs measurement noise (fraction of channel rms; box | smooth window) --")
     for noise in (1e-4, 1e-3, 3e-3, 1e-2, 3e-2):
-        print(f"{noise:7.0e}  {vi_err(c, noise)} | {vi_err(c, noise, **SMOOTH)}")
+        print(f"{noise:7.0e}  {vi_err(c, noise)} | {vi_err(c, noise, options=SMOOTH)}")
 
 
 def wall_time(A: np.ndarray, B: np.ndarray, label: str) -> None:

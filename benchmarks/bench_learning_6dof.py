@@ -45,6 +45,7 @@ import scipy.linalg as sla
 
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import build_learning_data, learn, model_based_gain, relative_gain_error
+from aftc_jsb.learning.settings import DataOptions
 from aftc_jsb.pipeline import (
     BEHAVIOUR_Q,
     BEHAVIOUR_R,
@@ -95,14 +96,14 @@ class Learner:
     stride_frames: int | None = None
     noise: float = 0.0  # fraction of each channel's rms, white, seeded
 
-    def kwargs(self) -> dict[str, Any]:
-        """Keyword arguments of build_learning_data."""
-        return {
-            "window": self.window,
-            "quadrature": self.quadrature,
-            "interval_frames": self.interval_frames,
-            "stride_frames": self.stride_frames,
-        }
+    def options(self) -> DataOptions:
+        """The options of build_learning_data."""
+        return DataOptions(
+            window=self.window,
+            quadrature=self.quadrature,
+            interval_frames=self.interval_frames,
+            stride_frames=self.stride_frames,
+        )
 
     def label(self) -> str:
         """Short description."""
@@ -234,7 +235,7 @@ def evaluate(
     out: dict[str, Any] = {}
     t0 = time.perf_counter()
     try:
-        data = build_learning_data(rec["t"], X, U, **lrn.kwargs())
+        data = build_learning_data(rec["t"], X, U, lrn.options())
     except AftcError as exc:
         return {"error": str(exc)}
     out["build_s"] = time.perf_counter() - t0

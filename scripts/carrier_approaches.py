@@ -18,11 +18,11 @@ import sys
 
 sys.path.insert(0, __file__.rsplit("/", 1)[0])  # scripts/ beside this file
 
-from adaptation_table import LAWS, variant  # noqa: E402
+from adaptation_table import LAWS, variant
 
-from aftc_jsb.atomic import write_text_atomic  # noqa: E402
-from aftc_jsb.errors import AftcError  # noqa: E402
-from aftc_jsb.loop.runner import run  # noqa: E402
+from aftc_jsb.atomic import write_text_atomic
+from aftc_jsb.errors import AftcError
+from aftc_jsb.loop.runner import run
 
 SCENARIOS = ("carrier-nominal", "carrier-airwake", "carrier-paper-faults")
 HEADER = (

@@ -5,7 +5,7 @@ Example::
 
     python scripts/compare_linear_6dof.py paper-fig-slow --scale 0.25,0.5,1,2,4 --out out/cmp
 
-The same as ``aftc-jsb compare`` (aftc_jsb.analysis.compare.compare); bad input ends with one
+The same as ``aftc-jsb compare`` (aftc_jsb.experiments.compare.compare); bad input ends with one
 line on stderr and exit code 2.
 """
 

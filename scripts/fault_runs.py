@@ -14,9 +14,9 @@ import json
 import sys
 from pathlib import Path
 
+from aftc_jsb.analysis.run_files import run_and_save
 from aftc_jsb.atomic import write_text_atomic
 from aftc_jsb.errors import AftcError
-from aftc_jsb.loop.runner import run_and_save
 from aftc_jsb.scenario.parse import load_scenario, shipped_scenarios
 
 HEADER = (

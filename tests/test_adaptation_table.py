@@ -11,14 +11,14 @@ SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "adaptation_table.py"
 
 
 @pytest.fixture(scope="module")
-def table():  # noqa: ANN201
+def table():
     spec = importlib.util.spec_from_file_location("adaptation_table", SCRIPT)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)  # type: ignore[union-attr]
     return module
 
 
-def test_every_variant_changes_only_the_law(table) -> None:  # noqa: ANN001
+def test_every_variant_changes_only_the_law(table) -> None:
     base = table.variant("fault-loss", {"kind": "adaptive"})
     for label, law in table.LAWS.items():
         sc = table.variant("fault-loss", law)
@@ -30,7 +30,7 @@ def test_every_variant_changes_only_the_law(table) -> None:  # noqa: ANN001
             assert list(sc.law.guards) == law["guards"]
 
 
-def test_a_row_names_the_termination_and_the_after_fault_rms(table) -> None:  # noqa: ANN001
+def test_a_row_names_the_termination_and_the_after_fault_rms(table) -> None:
     row = table.measure("fault-loss", "LQR", "linear")
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[:3] == ["`fault-loss`", "LQR", "completed"]

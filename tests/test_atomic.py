@@ -10,7 +10,7 @@ from aftc_jsb.atomic import write_atomic, write_json_atomic
 def test_failed_write_leaves_nothing(tmp_path) -> None:
     target = tmp_path / "out.bin"
 
-    def boom(tmp) -> None:  # noqa: ANN001
+    def boom(tmp) -> None:
         tmp.write_bytes(b"half")
         raise RuntimeError("disk full")
 
@@ -47,7 +47,7 @@ from aftc_jsb.atomic import (  # noqa: E402
 from aftc_jsb.errors import AftcError  # noqa: E402
 
 
-def _one_line_error(call, *args, **kwargs) -> str:  # noqa: ANN001, ANN002, ANN003
+def _one_line_error(call, *args, **kwargs) -> str:
     with pytest.raises(AftcError) as info:
         call(*args, **kwargs)
     text = str(info.value)

@@ -67,12 +67,13 @@ def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, needle) ->
         ),
     ],
 )
-def test_identify_refuses_options_that_disagree(tmp_path, args, needle) -> None:  # noqa: ANN001
+def test_identify_refuses_options_that_disagree(tmp_path, args, needle) -> None:
     res = run_cli("identify", *args, "--out", str(tmp_path / "b"))
     assert res.returncode == 2 and needle in res.stderr and "Traceback" not in res.stderr
     assert not (tmp_path / "b").exists()
 
 
+@pytest.mark.slow
 def test_run_with_a_law_from_a_file(tmp_path, shipped_bundle) -> None:
     from aftc_jsb.scenario.parse import scenarios_dir
 
@@ -100,7 +101,7 @@ def test_run_with_a_law_from_a_file(tmp_path, shipped_bundle) -> None:
 # --- output paths are checked before any work (issue 12, item 8) -----------------------------
 
 
-def _out_cases(tmp_path):  # noqa: ANN001, ANN202
+def _out_cases(tmp_path):
     afile = tmp_path / "afile"
     afile.write_text("x")
     run_dir = tmp_path / "run"
@@ -130,6 +131,7 @@ def _out_cases(tmp_path):  # noqa: ANN001, ANN202
     }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     "case",
     [
@@ -172,6 +174,7 @@ def test_the_ladder_command_runs_and_writes_its_report(tmp_path: Path) -> None:
     assert (out / "ladder.json").is_file() and (out / "report.md").is_file()
 
 
+@pytest.mark.slow
 def test_run_on_the_continuous_rung_writes_its_figures(tmp_path: Path) -> None:
     from aftc_jsb.cli import main
 

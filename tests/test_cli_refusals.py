@@ -32,6 +32,7 @@ def _one_line(capsys: pytest.CaptureFixture[str], args: list[str], code: int = 2
     return lines[0]
 
 
+@pytest.mark.slow
 def test_acmi_of_a_linear_run_is_refused_as_the_campaign_refuses_it(tmp_path: Path) -> None:
     out = tmp_path / "out"
     res = run_cli("run", "nominal", "--plant", "linear", "--acmi", "--out", str(out))

@@ -15,8 +15,8 @@ from pathlib import Path
 import pytest
 
 from aftc_jsb import interrupts
+from aftc_jsb.analysis.run_files import RUN_FILES
 from aftc_jsb.atomic import INCOMPLETE_MARKER, TEMP_MARK
-from aftc_jsb.loop.outputs import RUN_FILES
 from aftc_jsb.scenario.parse import scenarios_dir
 
 # the files of a run without a ship (fig4_approach.png) or --acmi (flight.acmi)
@@ -48,6 +48,7 @@ def long_scenario(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_a_signal_stops_the_run_writes_it_and_exits_128_plus_signum(
     tmp_path: Path, long_scenario: Path, sig: int, code: int
@@ -76,14 +77,15 @@ def test_a_signal_stops_the_run_writes_it_and_exits_128_plus_signum(
     assert summary["info"]["frames"] < 600 * 120
 
 
+@pytest.mark.slow
 def test_an_interrupt_while_figures_are_written_keeps_one_complete_set(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """The new flight is kept: its log and summary replace the previous set as one, the
     previous figures are retired (never the new log beside the old figures), and the summary
     names what the interrupt left unwritten."""
-    from aftc_jsb.loop import outputs
-    from aftc_jsb.loop.runner import run_and_save
+    from aftc_jsb.analysis import run_files
+    from aftc_jsb.analysis.run_files import run_and_save
     from aftc_jsb.scenario.parse import load_scenario
 
     sc = dataclasses.replace(load_scenario("fault-loss"), duration_s=1.0)
@@ -93,7 +95,7 @@ def test_an_interrupt_while_figures_are_written_keeps_one_complete_set(
     def interrupted(*args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(outputs, "figure_states", interrupted)
+    monkeypatch.setattr(run_files, "figure_states", interrupted)
     sc2 = dataclasses.replace(sc, duration_s=2.0)
     with pytest.raises(KeyboardInterrupt):
         run_and_save(sc2, out, plant="linear")

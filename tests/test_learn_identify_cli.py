@@ -79,6 +79,7 @@ CASES = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", CASES)
 def test_bad_data_is_one_line_exit_2_before_any_work(name: str, tmp_path: Path) -> None:
     args, needle = _case(name, tmp_path)
@@ -93,7 +94,7 @@ def test_bad_data_is_one_line_exit_2_before_any_work(name: str, tmp_path: Path) 
 
 
 @pytest.mark.parametrize("name", CASES)
-def test_bad_data_is_refused_within_a_second(name: str, tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_bad_data_is_refused_within_a_second(name: str, tmp_path: Path, capsys) -> None:
     """In process (imports done): the refusal comes before any work."""
     import aftc_jsb.pipeline  # noqa: F401  (imports are not the refusal's time)
     from aftc_jsb.cli import main
@@ -105,6 +106,7 @@ def test_bad_data_is_refused_within_a_second(name: str, tmp_path: Path, capsys) 
     assert needle in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_partial_streams_are_learned_only_on_request_and_recorded(tmp_path: Path) -> None:
     streams = _partial(tmp_path / "s")
     out = tmp_path / "K.json"
@@ -116,6 +118,7 @@ def test_partial_streams_are_learned_only_on_request_and_recorded(tmp_path: Path
     assert any("stopped early" in note for note in saved["notes"])
 
 
+@pytest.mark.slow
 def test_policy_iteration_runs_from_the_cli(tmp_path: Path) -> None:
     """Default K0: the behaviour-policy gain of the streams; or --k0 a learned VI gain."""
     vi = json.loads((bundle_dir() / "gains" / "K_t_Q10_R1.json").read_text())
@@ -130,6 +133,7 @@ def test_policy_iteration_runs_from_the_cli(tmp_path: Path) -> None:
         assert ("K0" in saved["provenance"]) == (not extra)
 
 
+@pytest.mark.slow
 def test_a_gain_learned_into_a_bundle_is_listed_in_its_manifest(tmp_path: Path) -> None:
     bundle = tmp_path / "bundle"
     shutil.copytree(bundle_dir(), bundle)
@@ -141,6 +145,7 @@ def test_a_gain_learned_into_a_bundle_is_listed_in_its_manifest(tmp_path: Path) 
     assert ModelBundle.open(bundle).gain(10 * np.eye(5), 2 * np.eye(3)).method == "vi"
 
 
+@pytest.mark.slow
 def test_identify_honours_dt_end_to_end(tmp_path: Path) -> None:
     out = tmp_path / "b"
     res, _ = run_cli("identify", "--dt", "0.02", "--duration", "60", "--out", str(out))

@@ -12,15 +12,24 @@ import pytest
 
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import relative_gain_error
-from aftc_jsb.pipeline import learn_gain, model_gain_for, trim_and_identify
+from aftc_jsb.pipeline import (
+    FlightCondition,
+    IdentifySettings,
+    learn_gain,
+    model_gain_for,
+    trim_and_identify,
+)
 from aftc_jsb.resources import bundle_dir
 from aftc_jsb.sysid.identify import identify
 from aftc_jsb.sysid.modes import classify_longitudinal_modes
 
 
 @pytest.fixture(scope="module")
-def identified(tmp_path_factory):  # noqa: ANN201
-    return trim_and_identify("cvf", duration_s=120.0, out=tmp_path_factory.mktemp("bundle"))
+def identified(tmp_path_factory):
+    settings = IdentifySettings(duration_s=120.0)
+    return trim_and_identify(
+        FlightCondition("cvf"), settings, out=tmp_path_factory.mktemp("bundle")
+    )
 
 
 def _mode(A: np.ndarray, name: str) -> complex:
@@ -29,14 +38,14 @@ def _mode(A: np.ndarray, name: str) -> complex:
     return complex(np.atleast_1d(ev)[0])
 
 
-def test_identified_short_period_and_phugoid_within_10_percent(identified) -> None:  # noqa: ANN001
+def test_identified_short_period_and_phugoid_within_10_percent(identified) -> None:
     for name in ("short_period", "phugoid"):
         ref = _mode(identified.jacobian.a, name)
         got = _mode(identified.identified.a, name)
         assert abs(got - ref) / abs(ref) < 0.10, name
 
 
-def test_identification_writes_the_bundle_and_a_figure(identified) -> None:  # noqa: ANN001
+def test_identification_writes_the_bundle_and_a_figure(identified) -> None:
     d = identified.directory
     for name in (
         "trim_point.json",
@@ -53,7 +62,7 @@ def test_identification_writes_the_bundle_and_a_figure(identified) -> None:  # n
     assert model["trim_point"]["aircraft"] == "cvf"
 
 
-def test_learning_from_6dof_streams_gives_a_stabilising_gain(identified) -> None:  # noqa: ANN001
+def test_learning_from_6dof_streams_gives_a_stabilising_gain(identified) -> None:
     streams = identified.directory / "streams"
     Q, R = 10 * np.eye(5), np.eye(3)
     result = learn_gain(streams, Q, R)
@@ -73,6 +82,7 @@ def test_too_little_excitation_is_refused_naming_the_input() -> None:
         identify(X, U, 1 / 120)
 
 
+@pytest.mark.slow
 def test_identify_cli_finishes_within_a_minute(tmp_path) -> None:
     start = time.perf_counter()
     res = subprocess.run(
@@ -95,6 +105,7 @@ def test_identify_cli_finishes_within_a_minute(tmp_path) -> None:
     assert "eigenvalues" in res.stdout and elapsed < 60.0
 
 
+@pytest.mark.slow
 def test_learn_cli_prints_learned_and_model_based_gains(tmp_path, shipped_bundle) -> None:
     out = tmp_path / "K.json"
     res = subprocess.run(
@@ -120,6 +131,7 @@ def test_learn_cli_prints_learned_and_model_based_gains(tmp_path, shipped_bundle
     assert np.allclose(saved["R"], 0.01 * np.eye(3))
 
 
+@pytest.mark.slow
 def test_learn_cli_bad_weights_exit_2(shipped_bundle) -> None:
     res = subprocess.run(
         [
@@ -138,7 +150,8 @@ def test_learn_cli_bad_weights_exit_2(shipped_bundle) -> None:
     assert res.returncode == 2 and "R" in res.stderr and "Traceback" not in res.stderr
 
 
-def test_an_interrupted_pipeline_leaves_the_bundle_as_it_was(tmp_path, monkeypatch) -> None:  # noqa: ANN001
+@pytest.mark.slow
+def test_an_interrupted_pipeline_leaves_the_bundle_as_it_was(tmp_path, monkeypatch) -> None:
     """Interrupted while learning: the old bundle stays whole, no temporary folder is left."""
     import shutil
 
@@ -149,20 +162,23 @@ def test_an_interrupted_pipeline_leaves_the_bundle_as_it_was(tmp_path, monkeypat
     shutil.copytree(bundle_dir(), bundle)
     before = {p: p.read_bytes() for p in bundle.rglob("*") if p.is_file()}
 
-    def interrupted(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+    def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(pl, "learn_bundle_gains", interrupted)
     with pytest.raises(KeyboardInterrupt):
         pl.trim_and_identify(
-            "cvf", duration_s=60.0, out=bundle, gains=[(10 * np.eye(5), [np.eye(3)])]
+            pl.FlightCondition("cvf"),
+            pl.IdentifySettings(duration_s=60.0),
+            out=bundle,
+            gains=[(10 * np.eye(5), [np.eye(3)])],
         )
     assert {p: p.read_bytes() for p in bundle.rglob("*") if p.is_file()} == before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bundle"]
     ModelBundle.open(bundle).gain(10 * np.eye(5), np.eye(3))
 
 
-def test_streams_that_stop_early_leave_the_bundle_and_are_kept(tmp_path, monkeypatch) -> None:  # noqa: ANN001
+def test_streams_that_stop_early_leave_the_bundle_and_are_kept(tmp_path, monkeypatch) -> None:
     import shutil
 
     import aftc_jsb.pipeline as pl
@@ -174,13 +190,14 @@ def test_streams_that_stop_early_leave_the_bundle_and_are_kept(tmp_path, monkeyp
     bundle = tmp_path / "bundle"
     shutil.copytree(bundle_dir(), bundle)
     with pytest.raises(AftcError, match=r"stopped: ground at t = 65.000 s \(bundle .* unchanged"):
-        pl.trim_and_identify("cvf", duration_s=120.0, out=bundle, episode_s=None)
+        settings = pl.IdentifySettings(duration_s=120.0, episode_s=None)
+        pl.trim_and_identify(pl.FlightCondition("cvf"), settings, out=bundle)
     kept = load(tmp_path / "bundle.stopped" / "streams")
     assert len(kept.frame) == 7800 and kept.partial()["planned_frames"] == 14400
     assert (bundle / "manifest.json").read_bytes() == (bundle_dir() / "manifest.json").read_bytes()
 
 
-def test_pipeline_gains_record_the_streams_they_came_from(identified) -> None:  # noqa: ANN001
+def test_pipeline_gains_record_the_streams_they_came_from(identified) -> None:
     from aftc_jsb.learning.bundle import ModelBundle
     from aftc_jsb.pipeline import learn_bundle_gains
 
@@ -193,7 +210,8 @@ def test_pipeline_gains_record_the_streams_they_came_from(identified) -> None:  
     }
 
 
-def test_episodic_structured_identify_cli_imposes_the_kinematics(tmp_path) -> None:  # noqa: ANN001
+@pytest.mark.slow
+def test_episodic_structured_identify_cli_imposes_the_kinematics(tmp_path) -> None:
     from aftc_jsb.sysid.streams import load
 
     cmd = [sys.executable, "-m", "aftc_jsb.cli", "identify", "--duration", "40"]
@@ -215,7 +233,7 @@ def test_episodic_structured_identify_cli_imposes_the_kinematics(tmp_path) -> No
     assert relative_gain_error(result.K, model_gain_for(tmp_path / "streams", Q, R)) < 0.10
 
 
-def test_identification_reports_the_structured_fit(identified) -> None:  # noqa: ANN001
+def test_identification_reports_the_structured_fit(identified) -> None:
     report = json.loads((identified.directory / "identification.json").read_text())
     structured = report["structured"]
     assert set(structured["residual_rms"]) == {"dv", "dalpha", "dq", "dtheta", "dh"}

@@ -16,7 +16,7 @@ _DRIVER = """
 import os, sys, time
 import aftc_jsb.cli, aftc_jsb.scenario.parse
 if sys.argv[1] == "campaign":
-    import aftc_jsb.analysis.campaign
+    import aftc_jsb.experiments.campaign
 t0 = time.perf_counter()
 code = aftc_jsb.cli.main(sys.argv[1:])
 with open(os.environ["AFTC_TEST_ELAPSED"], "w") as f:

@@ -17,7 +17,7 @@ Every input is checked before a byte is written, and the file is written atomica
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Collection, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from datetime import datetime
 from pathlib import Path
@@ -138,7 +138,9 @@ def _check_object(obj: AcmiObject, n: int) -> dict[str, np.ndarray]:
     return arrays
 
 
-def _check_events(events: Sequence[AcmiEvent], ids: set[int], t: np.ndarray) -> list[AcmiEvent]:
+def _check_events(
+    events: Sequence[AcmiEvent], ids: Collection[int | None], t: np.ndarray
+) -> list[AcmiEvent]:
     """The events sorted by time, each checked (kind, object, time inside the recording)."""
     checked = []
     for e in events:
@@ -215,12 +217,13 @@ def _lines(
     for e in events:
         stamps.setdefault(_fmt(e.t, TIME_DECIMALS), (e.t, None, []))[2].append(e)
     hexes = {w.obj.object_id: w.hex for w in writers}
-    for stamp, (_, i, here) in sorted(stamps.items(), key=lambda item: item[1][0]):
+    for stamp, (_, frame, here) in sorted(stamps.items(), key=lambda item: item[1][0]):
         yield f"#{stamp}"
-        for w in writers if i is not None else ():
-            line = w.line(i)
-            if line is not None:
-                yield line
+        if frame is not None:  # else a time with events only
+            for w in writers:
+                line = w.line(frame)
+                if line is not None:
+                    yield line
         for e in here:
             yield f"0,Event={e.kind}|{hexes[e.object_id]}|{_text('event text', e.text)}"
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import textwrap
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.axes import Axes
@@ -21,10 +22,11 @@ from aftc_jsb.atomic import write_atomic
 from aftc_jsb.carrier.landing import ApproachTrack, DeckGeometry, LandingResult
 from aftc_jsb.validate import finite
 
-HOOK_STYLE = {"color": "C0", "lw": 1.6, "label": "hook path"}
-GLIDE_STYLE = {"color": "C2", "lw": 1.0, "ls": "--", "label": "stabilised glide slope"}
-DECK_STYLE = {"color": "0.25", "lw": 2.4, "label": "deck surface"}
-MEAN_DECK_STYLE = {"color": "0.6", "lw": 0.8, "ls": ":", "label": "mean deck plane"}
+Style = dict[str, Any]  # matplotlib keyword arguments
+HOOK_STYLE: Style = {"color": "C0", "lw": 1.6, "label": "hook path"}
+GLIDE_STYLE: Style = {"color": "C2", "lw": 1.0, "ls": "--", "label": "stabilised glide slope"}
+DECK_STYLE: Style = {"color": "0.25", "lw": 2.4, "label": "deck surface"}
+MEAN_DECK_STYLE: Style = {"color": "0.6", "lw": 0.8, "ls": ":", "label": "mean deck plane"}
 OUTCOME_COLOURS = {"trap": "C2", "bolter": "C1", "ramp strike": "C3", "wave-off": "C4"}
 ZOOM_BEHIND_FT = 300.0  # the zoom shows this much behind the ramp
 ZOOM_AHEAD_FT = 60.0  # and this much beyond the last wire (or the event): ~650 ft in all
@@ -59,7 +61,7 @@ def _draw_panel(
     wires = np.asarray(deck.wires_x_ft)
     ax.plot(wires, z_deck[0] + slope * wires, "|", color="k", ms=12, mew=2, label="wires")
     for number, x_w in enumerate(wires, start=1):
-        style = {"fontweight": "bold"} if number == deck.target_wire else {}
+        style: Style = {"fontweight": "bold"} if number == deck.target_wire else {}
         ax.annotate(str(number), (x_w, z_deck[0] + slope * x_w), xytext=(0, -14),
                     textcoords="offset points", ha="center", fontsize=7, **style)  # fmt: skip
     ax.plot(track.hook_x_ft, track.hook_z_ft, **HOOK_STYLE)

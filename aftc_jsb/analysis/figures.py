@@ -54,7 +54,7 @@ __all__ = [
 from aftc_jsb.atomic import write_atomic
 from aftc_jsb.plant.coords import STATE_LABELS, STATE_NAMES, STATE_UNITS
 
-STYLE = {
+STYLE: dict[str, dict[str, Any]] = {
     "6dof": {"color": "C0", "label": "JSBSim 6-DOF"},
     "linear": {"color": "C1", "label": "linear reference", "linestyle": "--"},
     "continuous": {"color": "C2", "label": "continuous linear (the paper's setting)",
@@ -215,20 +215,19 @@ def plot_input(
 def draw_inputs(
     log: pd.DataFrame,
     plants: Sequence[str],
-    inputs: Sequence[str],
-    units: Mapping[str, str],
+    inputs: Mapping[str, str],
     events: Sequence[float | Event],
     title: str,
     stops: Mapping[str, str] | None = None,
     limits: Sequence[Mapping[str, Any]] | None = None,
 ) -> Figure:
-    """Commanded and applied inputs of both plants on a Figure, with the position limits."""
+    """Commanded and applied inputs of both plants on a Figure, with the position limits;
+    ``inputs``: the inputs drawn, in order, each with its unit."""
     marks = run_marks(log, plants, events, stops)
     lims = input_limits(limits)
     fig = Figure(figsize=(8, 2.3 * len(inputs) + 1.8), layout="constrained")
     axes = list(np.atleast_1d(fig.subplots(len(inputs), 1, sharex=True)))
-    for ax, name in zip(axes, inputs, strict=True):
-        unit = units.get(name, "")
+    for ax, (name, unit) in zip(axes, inputs.items(), strict=True):
         plot_input(ax, log, marks, name, unit, lims.get(name, (math.nan, math.nan)))
         ax.set_ylabel(f"{name} [{unit}]")
     extra = [Line2D([], [], label="position limits (aircraft)", **LIMIT_STYLE)] if lims else []
@@ -239,8 +238,7 @@ def draw_inputs(
 def figure_inputs(
     log: pd.DataFrame,
     plants: Sequence[str],
-    inputs: Sequence[str],
-    units: Mapping[str, str],
+    inputs: Mapping[str, str],
     events: Sequence[float | Event],
     title: str,
     path: Path,
@@ -248,15 +246,16 @@ def figure_inputs(
     stops: Mapping[str, str] | None = None,
     limits: Sequence[Mapping[str, Any]] | None = None,
 ) -> Path:
-    """Commanded and applied inputs saved at ``path``; ``limits``: ``RunResult.info
-    ['input_limits']`` (per input: min_dev, max_dev from trim), drawn as dashed lines."""
-    fig = draw_inputs(log, plants, inputs, units, events, title, stops, limits)
+    """Commanded and applied inputs saved at ``path``; ``inputs``: the inputs drawn, in order,
+    each with its unit; ``limits``: ``RunResult.info['input_limits']`` (per input: min_dev,
+    max_dev from trim), drawn as dashed lines."""
+    fig = draw_inputs(log, plants, inputs, events, title, stops, limits)
     return save_figure(fig, path)
 
 
 def figure_identification(
     eig: dict[str, np.ndarray],
-    steps: dict[str, dict[str, np.ndarray]],
+    steps: dict[str, np.ndarray],
     t: np.ndarray,
     input_label: str,
     title: str,

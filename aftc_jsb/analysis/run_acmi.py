@@ -18,7 +18,7 @@ import numpy as np
 from aftc_jsb.analysis.acmi import AcmiEvent, AcmiObject, write_acmi
 from aftc_jsb.analysis.figmarks import scenario_events
 from aftc_jsb.errors import AftcError
-from aftc_jsb.plant.coords import FT_TO_M
+from aftc_jsb.units import FT_TO_M
 
 AIRCRAFT_ID, SHIP_ID = 0x101, 0x201
 M_PER_DEG_LAT = 110_574.3  # WGS84 meridian arc per degree at the equator (JSBSim starts there)

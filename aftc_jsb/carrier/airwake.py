@@ -26,9 +26,9 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.jit import njit
 from aftc_jsb.validate import check_keys, integer
 
 # --- switches (flags bit mask) --------------------------------------------------------
@@ -320,7 +320,7 @@ def _first_order(x: float, sigma: float, tau: float, dt: float, n: float) -> flo
 
 
 @njit(cache=True, inline="always")
-def _burble_coefficients(sigma, tau, dt, trig, white):  # noqa: ANN001, ANN202
+def _burble_coefficients(sigma, tau, dt, trig, white):
     """The exact one-frame step of tau x' = -x + sigma sqrt(2 tau) Input, Input as 3.7.4.4
     writes it: (e, ez, l11, l21, l22, slow) for :func:`_burble_apply`.
 
@@ -345,7 +345,7 @@ def _burble_coefficients(sigma, tau, dt, trig, white):  # noqa: ANN001, ANN202
 
 
 @njit(cache=True, inline="always")
-def _burble_apply(state, iz, ix, coefficients, nz, nx) -> None:  # noqa: ANN001
+def _burble_apply(state, iz, ix, coefficients, nz, nx) -> None:
     """One frame of a burble filter (states ``iz``: wash-out, ``ix``: output)."""
     e, ez, l11, l21, l22, slow = coefficients
     z0 = state[iz]

@@ -26,12 +26,12 @@ from aftc_jsb.carrier.ship import (
     CS_PITCH,
     CS_RAMP_Z,
     CS_SIZE,
-    FT_TO_M,
     Ship,
     carrier_state,
 )
 from aftc_jsb.plant.coords import PaperCoordinates
 from aftc_jsb.plant.envelope import DECK_STOP_WORDS
+from aftc_jsb.units import FT_TO_M
 
 
 def deck_geometry(ship: Ship) -> DeckGeometry:

@@ -17,10 +17,10 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from aftc_jsb.carrier.limits import LandingLimits
 from aftc_jsb.errors import AftcError
+from aftc_jsb.jit import njit
 from aftc_jsb.validate import finite, integer, vector
 
 OUTCOMES = ("trap", "bolter", "ramp strike", "wave-off")
@@ -369,7 +369,7 @@ def classify(track: ApproachTrack, deck: DeckGeometry, limits: LandingLimits) ->
         t_ref = ramp.time_s if ramp is not None else float(track.t[-1])
     touched = contact is not None and outcome in ("trap", "bolter")
     hard = None
-    if touched and limits.sink_rate_known:
+    if touched and contact is not None and limits.sink_rate_known:
         hard = bool(contact.sink_rate_fps > limits.sink_rate_limit_fps)
     low = None if ramp is None else bool(ramp.clearance_ft < limits.min_ramp_clearance_ft)
     x = contact.x_ft if contact is not None else nan

@@ -23,13 +23,11 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.plant.coords import FT_TO_M
-from aftc_jsb.plant.trim import KT_TO_FPS
+from aftc_jsb.jit import njit
+from aftc_jsb.units import FT_TO_M, KT_TO_FPS, NM_TO_FT
 
-NM_TO_FT = 6076.115485564304
 GLIDE_SLOPE_RANGE_DEG = (2.0, 5.0)
 APPROACH_START_RANGE_NM = (0.25, 3.0)
 MAX_SINUSOIDS = 4  # per deck-motion channel
@@ -102,7 +100,7 @@ class DeckMotion:
         return heave + pitch_axis_x_ft * math.sin(math.radians(pitch))
 
 
-def _sines(amps: tuple[float, ...], periods: tuple[float, ...], phases: np.ndarray, t: Any):  # noqa: ANN202
+def _sines(amps: tuple[float, ...], periods: tuple[float, ...], phases: np.ndarray, t: Any):
     t = np.asarray(t, dtype=float)
     out = np.zeros_like(t)
     for a, p, ph in zip(amps, periods, phases, strict=True):

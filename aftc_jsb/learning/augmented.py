@@ -19,7 +19,6 @@ from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.data import (
     PAPER_INPUT_NAMES,
     PAPER_STATE_NAMES,
-    QUADRATURES,
     LearningData,
     build_learning_data,
     default_units,
@@ -29,16 +28,13 @@ from aftc_jsb.learning.data import (
 )
 from aftc_jsb.learning.result import LearnResult
 from aftc_jsb.learning.riccati import check_plant, validate_weights
-from aftc_jsb.learning.settings import LearnSettings
-from aftc_jsb.learning.solve import learn
+from aftc_jsb.learning.settings import QUADRATURES, DataOptions, learner_options
+from aftc_jsb.learning.solve import Learner
+from aftc_jsb.learning.weights import DEFAULT_X_WEIGHT, DEFAULT_Z_WEIGHT
+from aftc_jsb.paper import Channels
 
 DEFAULT_INTEGRATE: tuple[str, ...] = ("dh",)
 INTEGRAL_PREFIX = "int_"
-DEFAULT_X_WEIGHT = 10.0  # the paper's Q = 10 I5 on x (section 4)
-# Weight on each integral, per (unit of z)^2: with Q_x = 10 I and R = I it leaves the slowest
-# closed-loop eigenvalue of the cvf Jacobian where the plain LQR has it (-0.18 vs -0.179 1/s)
-# and removes the height offset of the paper's G(0) bias within 20 s (docs/integral_action.md).
-DEFAULT_Z_WEIGHT = 1.0
 # units of int s dt, by the unit of s (paper units, docs/errata.md item 9)
 INTEGRAL_UNITS = {"m": "m s", "m/s": "m", "deg": "deg s", "deg/s": "deg", "%": "% s"}
 EPISODE_COLUMN = "episode"  # as aftc_jsb.sysid.streams.EPISODE_COLUMN
@@ -171,20 +167,21 @@ class AugmentedStreams:
             "episodes": int(len(episode_bounds(self.episodes, self.t.size))),
         }
 
-    def learning_data(self, **options: Any) -> LearningData:
-        """``build_learning_data`` on [x, z] (options: interval_frames, window, quadrature, ...)."""
-        prov = {**self.provenance, **dict(options.pop("provenance", None) or {})}
+    def learning_data(
+        self, options: DataOptions | None = None, provenance: Mapping[str, Any] | None = None
+    ) -> LearningData:
+        """``build_learning_data`` on [x, z] with ``options`` (default ``DataOptions()``);
+        ``provenance`` is recorded beside this one's."""
+        prov = {**self.provenance, **dict(provenance or {})}
         prov["integral_action"] = self.record()
         return build_learning_data(
             self.t,
             self.X,
             self.U,
+            options,
             episodes=self.episodes,
-            state_names=self.state_names,
-            input_names=self.input_names,
-            units=self.units,
+            channels=Channels(self.state_names, self.input_names, self.units),
             provenance=prov,
-            **options,
         )
 
 
@@ -302,17 +299,6 @@ def default_augmented_q(
     return np.diag([float(x_weight)] * n + [float(z_weight)] * q)
 
 
-def augmented_q(Q: Any, q: int, z_weight: float = DEFAULT_Z_WEIGHT) -> np.ndarray:
-    """Q_aug = diag(Q, z_weight I_q) on xi = [x; z] (Q itself when q = 0)."""
-    Q = np.asarray(Q, dtype=float)
-    if not q:
-        return Q
-    n = len(Q)
-    W = np.zeros((n + q, n + q))
-    W[:n, :n], W[n:, n:] = Q, float(z_weight) * np.eye(q)
-    return W
-
-
 def check_augmented_q(Q_aug: Any, state_names: Sequence[str], n: int) -> np.ndarray:
     """Q_aug of size n + q (the augmented state), giving every integral a weight."""
     k = len(state_names)
@@ -335,16 +321,11 @@ def check_augmented_q(Q_aug: Any, state_names: Sequence[str], n: int) -> np.ndar
     return Q
 
 
-def _default_options(source: Any) -> dict[str, Any]:
+def _default_options(source: Any) -> DataOptions:
     """The learner settings of ``pipeline.learn_gain`` for Streams, else build_learning_data's."""
     if not _is_streams(source):
-        return {}
-    from aftc_jsb.pipeline import LEARNER
-    from aftc_jsb.plant.sim import DEFAULT_DT
-
-    dt = float(source.metadata["dt"])
-    frames = max(int(round(LEARNER["interval_frames"] * DEFAULT_DT / dt)), 2)
-    return {**LEARNER, "interval_frames": frames}
+        return DataOptions()
+    return learner_options(float(source.metadata["dt"]))
 
 
 def integral_conditioning(data: LearningData, n: int) -> dict[str, float]:
@@ -386,47 +367,63 @@ def learn_augmented(
     R: Any = None,
     integrate: Sequence[str] = DEFAULT_INTEGRATE,
     *,
-    method: str = "vi",
-    K0: Any = None,
-    P0: Any = None,
-    settings: LearnSettings | None = None,
-    data_options: Mapping[str, Any] | None = None,
+    learner: Learner | None = None,
     episodes: Any = None,
-    state_names: Sequence[str] | None = None,
-    input_names: Sequence[str] | None = None,
+    channels: Channels | None = None,
     provenance: Mapping[str, Any] | None = None,
-    **overrides: Any,
 ) -> LearnResult:
     """K_aug = R^-1 B_aug^T P_aug = [K_x, K_z] (20) for (19) on [x; z], learned from the streams.
 
-    Q_aug (n+q)x(n+q) defaults to ``default_augmented_q``, R to I_m.  ``data_options`` go to
-    ``build_learning_data`` (default: ``pipeline.learn_gain``'s for Streams, else its own); z
-    uses their quadrature.  ``overrides`` are LearnSettings fields.  The result's
-    ``provenance["integral_action"]`` records the integrated states, their units, C, the
-    conditioning and the data-implied integrator; ``split_gain`` returns (K_x, K_z).
+    Parameters
+    ----------
+    source : Streams, DataFrame or (t, X, U)
+        The logged streams (as :func:`augment_streams` takes them).
+    Q_aug : array_like, optional
+        (n+q)x(n+q) weight on [x; z] (default :func:`default_augmented_q`).
+    R : array_like, optional
+        m x m input weight (default I_m).
+    integrate : sequence of str
+        The states whose integrals z are (default ``("dh",)``).
+    learner : Learner, optional
+        Method, its start and stopping rules, and the learning data's options (default VI;
+        data options ``pipeline.learn_gain``'s for Streams, else ``DataOptions()``); z uses
+        their quadrature.
+    episodes : array_like, optional
+        One index per frame (default: the source's).
+    channels : Channels, optional
+        Names (and units) of a DataFrame's or tuple's columns (default: the paper's).
+    provenance : mapping, optional
+        Recorded in the result.
+
+    Returns
+    -------
+    LearnResult
+        Its ``provenance["integral_action"]`` records the integrated states, their units, C,
+        the conditioning and the data-implied integrator; ``split_gain`` returns (K_x, K_z).
     """
-    names = _names(source, state_names, input_names)
+    lrn = Learner() if learner is None else learner
+    ch = Channels() if channels is None else channels
+    names = _names(source, ch.state_names, ch.input_names)
     chosen = check_integrate(integrate, names[0])
     n, q, m = len(names[0]), len(chosen), len(names[1])
     aug_names = names[0] + tuple(integral_name(s) for s in chosen)
     Q = default_augmented_q(n, q) if Q_aug is None else check_augmented_q(Q_aug, aug_names, n)
     Q, R = validate_weights(Q, np.eye(m) if R is None else R, n + q, m)
-    options = dict(_default_options(source) if data_options is None else data_options)
+    options = _default_options(source) if lrn.data is None else lrn.data
     aug = augment_streams(
         source,
         chosen,
         episodes=episodes,
-        quadrature=options.get("quadrature", "corrected"),
+        quadrature=options.quadrature,
         state_names=names[0],
         input_names=names[1],
+        units=ch.units,
     )
-    data = aug.learning_data(**options)
-    res = learn(
-        data, Q, R, method, K0, P0=P0, settings=settings, provenance=provenance, **overrides
-    )
+    data = aug.learning_data(options)
+    res = lrn.learn(data, Q, R, provenance=provenance)
     record = {
         **aug.record(),
-        "data_options": {k: v for k, v in options.items() if k != "provenance"},
+        "data_options": options.changes(),
         "conditioning": integral_conditioning(data, n),
         "implied_integrator": implied_integrator(data, aug.C),
     }

@@ -29,7 +29,7 @@ import numpy as np
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import LearnResult, load_json
 from aftc_jsb.learning import manifest as mf
-from aftc_jsb.learning.augmented import DEFAULT_Z_WEIGHT
+from aftc_jsb.learning.weights import DEFAULT_Z_WEIGHT
 from aftc_jsb.plant.linearize import LinearModel
 from aftc_jsb.plant.trim import TrimPoint
 from aftc_jsb.sysid.streams import read_sidecar

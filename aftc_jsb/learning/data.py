@@ -30,17 +30,16 @@ from typing import Any
 import numpy as np
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.learning.quadrature import box_rows, outer, smooth_rows
+from aftc_jsb.learning.quadrature import Rows, box_rows, outer, smooth_rows
+from aftc_jsb.learning.settings import DataOptions
 from aftc_jsb.learning.svec import n_sym, phi, svec, triu, unsvec
-from aftc_jsb.paper import INPUT_NAMES, STATE_NAMES, UNITS
+from aftc_jsb.paper import INPUT_NAMES, STATE_NAMES, UNITS, Channels
 from aftc_jsb.sysid.segments import episode_bounds
 from aftc_jsb.validate import integer, positive
 
 PAPER_STATE_NAMES = STATE_NAMES
 PAPER_INPUT_NAMES = INPUT_NAMES
 PAPER_UNITS = UNITS
-QUADRATURES = ("corrected", "trapezoid")
-WINDOWS = ("box", "smooth")
 MIN_INTERVALS = 60
 
 
@@ -306,17 +305,22 @@ def _smooth_rows(
     a: np.ndarray,
     bounds: list[tuple[int, int]],
     quadrature: str,
-) -> tuple[np.ndarray | None, ...]:
+) -> Rows:
     """Smooth-window rows computed episode by episode (windows never leave their episode)."""
     parts = []
     for lo, hi in bounds:
         mine = a[(a >= lo) & (a < hi)] - lo
         if mine.size:
             parts.append(smooth_rows(X[lo:hi], U[lo:hi], XX[lo:hi], dt, L, mine, quadrature))
-    return tuple(
-        None if parts[0][k] is None else np.concatenate([p[k] for p in parts])
-        for k in range(len(parts[0]))
-    )
+    dxx, ixx, ixu, ix, iw = zip(*parts, strict=True)
+    return np.concatenate(dxx), np.concatenate(ixx), np.concatenate(ixu), _joined(ix), _joined(iw)
+
+
+def _joined(pieces: tuple[np.ndarray | None, ...]) -> np.ndarray | None:
+    """The episodes' pieces of one optional row end to end; None where the row is not used
+    (then in every episode: they share affine and quadrature)."""
+    arrays = [p for p in pieces if p is not None]
+    return np.concatenate(arrays) if arrays else None
 
 
 def _episode_windows(
@@ -354,54 +358,48 @@ def _channel_rms(
     return {k: float(v) for k, v in zip(names, rms, strict=True)}
 
 
-def _check_choices(quadrature: str, window: str) -> None:
-    """Refuse an unknown quadrature or window, naming the allowed ones."""
-    if quadrature not in QUADRATURES:
-        raise AftcError(f"quadrature must be one of {QUADRATURES}, got {quadrature!r}")
-    if window not in WINDOWS:
-        raise AftcError(f"window must be one of {WINDOWS}, got {window!r}")
-
-
 def build_learning_data(
     t: Any,
     X: np.ndarray | None = None,
     U: np.ndarray | None = None,
+    options: DataOptions | None = None,
     *,
-    interval_frames: int | None = None,
-    stride_frames: int | None = None,
-    affine: bool = True,
-    quadrature: str = "corrected",
-    window: str = "box",
-    state_names: Sequence[str] | None = None,
-    input_names: Sequence[str] | None = None,
-    units: Mapping[str, str] | None = None,
+    channels: Channels | None = None,
     provenance: Mapping[str, Any] | None = None,
-    rank_rtol: float = 1e-8,
     episodes: Any = None,
 ) -> LearningData:
     """Build dxx, Ixx, Ixu (and Ix) once from streams (arrays or a DataFrame) for (19)-(21).
 
-    ``episodes`` (one non-decreasing index per frame): separate trajectories; no interval
-    (integral or end difference) spans two of them.
-
-    ``U[k]`` is held over [t_k, t_k+1).  Intervals are ``interval_frames`` long (default: at
-    least 60 intervals and twice the unknown count) and start every ``stride_frames`` frames
-    (default: back to back; smaller strides overlap the intervals, which averages endpoint noise).
-    ``quadrature="trapezoid"``: trapezoid for x x^T, h/2 (x_k + x_k+1) u_k^T for x u^T (error
-    O(h^2)).  ``"corrected"`` (default) also removes the O(h^2) term, see ``quadrature``.
-    ``window="box"`` (default): sharp intervals, dxx from the end samples (Jiang & Jiang);
-    ``"smooth"``: sin^2-modulated windows (default twice as long, overlapping by 3/4), 10-30x
-    less sensitive to measurement noise; with noisy streams prefer ``quadrature="trapezoid"``
-    there (the corrected quadrature's nuisance regressor then fits noise).
+    Parameters
+    ----------
+    t : ndarray or DataFrame
+        Frame times (N,), or streams with columns t, x_<state>, u_<input> (then X and U are
+        left out).
+    X, U : ndarray, optional
+        States (N, n) and inputs (N, m); ``U[k]`` is held over [t_k, t_k+1).
+    options : DataOptions, optional
+        Window, quadrature, interval length and stride, affine term, rank tolerance (default
+        ``DataOptions()``: box window, corrected quadrature, automatic intervals).
+    channels : Channels, optional
+        Names and units of the columns (default: the paper's).
+    provenance : mapping, optional
+        Recorded with the data and the learned result.
+    episodes : array_like, optional
+        One non-decreasing index per frame: separate trajectories; no interval (integral or
+        end difference) spans two of them.
     """
+    opt = DataOptions() if options is None else options
+    ch = Channels() if channels is None else channels
+    state_names, input_names = ch.state_names, ch.input_names
     if not isinstance(t, np.ndarray) and hasattr(t, "columns"):
         state_names = tuple(state_names or PAPER_STATE_NAMES)
         input_names = tuple(input_names or PAPER_INPUT_NAMES)
         provenance = {"source": "DataFrame", **dict(provenance or {})}
         t, X, U = streams_arrays(t, state_names, input_names)
+    interval_frames, stride_frames = opt.interval_frames, opt.stride_frames
+    affine, quadrature, window = opt.affine, opt.quadrature, opt.window
     bounds = episode_bounds(episodes, np.asarray(t).shape[0])
     t, X, U, h = _check_streams(t, X, U, bounds)
-    _check_choices(quadrature, window)
     n, m = X.shape[1], U.shape[1]
     state_names = _check_names("state", state_names, n, PAPER_STATE_NAMES, "x")
     input_names = _check_names("input", input_names, m, PAPER_INPUT_NAMES, "u")
@@ -409,14 +407,14 @@ def build_learning_data(
     if window == "smooth":
         interval_frames, stride_frames = _smooth_defaults(t.size, interval_frames, stride_frames, p)
     L, a, b = _episode_windows(bounds, interval_frames, stride_frames, p)
-    rank_rtol = positive("rank_rtol", rank_rtol)
+    rank_rtol = positive("rank_rtol", opt.rank_rtol)
     dt, quadrature, notes = _frame_step(h, window, quadrature)
     XX = outer(X)
     if window == "smooth":
         dxx, ixx, ixu, ix, iw = _smooth_rows(X, U, XX, dt, L, a, bounds, quadrature)
         ix = ix if affine else None
     else:
-        dxx, ixx, ixu, ix, iw = box_rows(X, U, XX, h, dt, a, b, affine, quadrature)
+        dxx, ixx, ixu, ix, iw = box_rows(X, U, XX, h, dt, (a, b), affine, quadrature)
     return LearningData(
         n=n,
         m=m,
@@ -431,7 +429,7 @@ def build_learning_data(
         quadrature=quadrature,
         state_names=state_names,
         input_names=input_names,
-        units=dict(units) if units is not None else default_units(state_names, input_names),
+        units=dict(ch.units) if ch.units is not None else default_units(state_names, input_names),
         provenance=dict(provenance or {}),
         rank_rtol=rank_rtol,
         notes=notes,
@@ -440,24 +438,46 @@ def build_learning_data(
     )
 
 
+@dataclass(frozen=True, eq=False)
+class IntervalIntegrals:
+    """Interval end states and integrals (e.g. exact ones) of N intervals, for
+    :func:`learning_data_from_integrals`.
+
+    Parameters
+    ----------
+    x_start, x_end : ndarray
+        x(t_a) and x(t_b) of every interval (N, n).
+    ixx : ndarray
+        int x x^T dt over every interval (N, n, n).
+    ixu : ndarray
+        int x u^T dt (N, n, m).
+    lengths : ndarray
+        Interval lengths in s (N,).
+    ix : ndarray, optional
+        int x dt (N, n), the affine term's regressor (None: no affine term).
+    """
+
+    x_start: np.ndarray
+    x_end: np.ndarray
+    ixx: np.ndarray
+    ixu: np.ndarray
+    lengths: np.ndarray
+    ix: np.ndarray | None = None
+
+
 def learning_data_from_integrals(
-    x_start: np.ndarray,
-    x_end: np.ndarray,
-    ixx: np.ndarray,
-    ixu: np.ndarray,
-    ix: np.ndarray | None,
-    lengths: np.ndarray,
+    integrals: IntervalIntegrals,
     *,
     dt: float = 0.0,
-    state_names: Sequence[str] | None = None,
-    input_names: Sequence[str] | None = None,
-    units: Mapping[str, str] | None = None,
+    channels: Channels | None = None,
     provenance: Mapping[str, Any] | None = None,
     rank_rtol: float = 1e-8,
 ) -> LearningData:
-    """LearningData from interval end states and (e.g. exact) integrals; ix=None: no affine."""
-    x_start, x_end = np.asarray(x_start, float), np.asarray(x_end, float)
-    ixx, ixu = np.asarray(ixx, float), np.asarray(ixu, float)
+    """LearningData from interval end states and (e.g. exact) integrals; ``channels``: names
+    and units of the columns (default: the paper's)."""
+    x_start, x_end = np.asarray(integrals.x_start, float), np.asarray(integrals.x_end, float)
+    ixx, ixu = np.asarray(integrals.ixx, float), np.asarray(integrals.ixu, float)
+    ix, ch = integrals.ix, Channels() if channels is None else channels
     if x_start.ndim != 2 or ixu.ndim != 3:
         raise AftcError(f"need x_start (N, n), ixu (N, n, m); got {x_start.shape}, {ixu.shape}")
     N, n = x_start.shape
@@ -466,10 +486,10 @@ def learning_data_from_integrals(
         raise AftcError("integral arrays do not have matching (N, n, m) shapes")
     for name, a in (("x_start", x_start), ("x_end", x_end), ("ixx", ixx), ("ixu", ixu)):
         _finite_rows(name, a)
-    sn = _check_names("state", state_names, n, PAPER_STATE_NAMES, "x")
-    un = _check_names("input", input_names, m, PAPER_INPUT_NAMES, "u")
+    sn = _check_names("state", ch.state_names, n, PAPER_STATE_NAMES, "x")
+    un = _check_names("input", ch.input_names, m, PAPER_INPUT_NAMES, "u")
     dxx = phi(x_end[:, :, None] * x_end[:, None, :] - x_start[:, :, None] * x_start[:, None, :])
-    lengths = np.asarray(lengths, float)
+    lengths = np.asarray(integrals.lengths, float)
     if lengths.shape != (N,):
         raise AftcError(f"lengths must have shape ({N},), got {lengths.shape}")
     if not np.all(lengths > 0):
@@ -488,7 +508,7 @@ def learning_data_from_integrals(
         quadrature="given",
         state_names=sn,
         input_names=un,
-        units=dict(units) if units is not None else default_units(sn, un),
+        units=dict(ch.units) if ch.units is not None else default_units(sn, un),
         provenance=dict(provenance or {}),
         rank_rtol=rank_rtol,
     )

@@ -45,7 +45,7 @@ def _evaluate(
             "summing to zero, so K_0 is not stabilising; use method='vi'"
         )
     theta = sol / scale
-    return theta, float(np.linalg.norm(Theta @ theta - b) / max(np.linalg.norm(b), 1e-300))
+    return theta, float(np.linalg.norm(Theta @ theta - b) / max(float(np.linalg.norm(b)), 1e-300))
 
 
 def _check_step(P: np.ndarray, P_prev: np.ndarray | None, res: float, k: int, mono: float) -> None:

@@ -12,6 +12,10 @@ import numpy as np
 
 from aftc_jsb.learning.svec import phi
 
+# The rows of (19)-(21): dxx, Ixx, Ixu, then Ix (None unless affine) and Iw (None unless
+# corrected).
+Rows = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]
+
 
 def _cum(f: np.ndarray) -> np.ndarray:
     """Cumulative sums along axis 0 with a leading zero row."""
@@ -41,12 +45,15 @@ def box_rows(
     XX: np.ndarray,
     h: np.ndarray,
     dt: float,
-    a: np.ndarray,
-    b: np.ndarray,
+    intervals: tuple[np.ndarray, np.ndarray],
     affine: bool,
     quadrature: str,
-) -> tuple[np.ndarray, ...]:
-    """Interval rows with sharp ends: dxx from x(t_b), x(t_a), integrals by frame quadrature."""
+) -> Rows:
+    """Interval rows with sharp ends: dxx from x(t_b), x(t_a), integrals by frame quadrature.
+
+    ``h``: the frame steps; ``dt``: their median; ``intervals``: (a, b), every interval's
+    first and last frame."""
+    a, b = intervals
     xs = 0.5 * h[:, None] * (X[:-1] + X[1:])
     ixx = _frame_sums(0.5 * h[:, None, None] * (XX[:-1] + XX[1:]), a, b)
     ixu = _frame_sums(outer(xs, U[:-1]), a, b)
@@ -60,7 +67,7 @@ def box_rows(
 
 def smooth_rows(
     X: np.ndarray, U: np.ndarray, XX: np.ndarray, h: float, L: int, a: np.ndarray, quadrature: str
-) -> tuple[np.ndarray, ...]:
+) -> Rows:
     """Modulated rows: int w d(x^T P x) = -int w' x^T P x, w = sin^2(pi tau) zero at both ends.
 
     Endpoint noise is averaged over the window instead of entering through two samples.  The

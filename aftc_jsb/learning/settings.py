@@ -1,4 +1,6 @@
-"""Tuning of the two learners (VI, PI) of K_t: one validated, JSON-serialisable dataclass."""
+"""Tuning of the two learners (VI, PI) of K_t, and how their data are built from streams:
+validated, JSON-serialisable dataclasses (``LearnSettings``, ``DataOptions``); the data
+options the learner is given for logged streams (:data:`LEARNER`)."""
 
 from __future__ import annotations
 
@@ -9,9 +11,11 @@ from dataclasses import dataclass
 from typing import Any
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.validate import check_keys, finite, integer, positive
+from aftc_jsb.validate import check_keys, finite, integer, positive, settings_from_dict
 
 METHODS = ("vi", "pi")
+QUADRATURES = ("corrected", "trapezoid")  # of the learning integrals (DataOptions)
+WINDOWS = ("box", "smooth")
 # The range of every LQ weight (each diagonal entry of Q and R, and the weight of z) learning
 # accepts: the ratio of any two weights then stays within 1e16, about 1 / eps of double
 # precision (2.2e-16); past it the Riccati equation (19) (its Hamiltonian holds Q beside
@@ -116,3 +120,81 @@ def check_method(method: Any) -> str:
     if method not in METHODS:
         raise AftcError(f"method must be 'vi' or 'pi', got {method!r}")
     return str(method)
+
+
+@dataclass(frozen=True)
+class DataOptions:
+    """How the learning data of (19)-(21) are built from streams (``build_learning_data``).
+
+    Parameters
+    ----------
+    window : {"box", "smooth"}
+        Sharp intervals, dxx from the end samples (Jiang & Jiang); or sin^2-modulated windows
+        (default twice as long, overlapping by 3/4), 10-30x less sensitive to measurement
+        noise.
+    quadrature : {"corrected", "trapezoid"}
+        The integrals: trapezoid (error O(h^2)), or with the O(h^2) term removed
+        (:mod:`aftc_jsb.learning.quadrature`); with noisy streams and the smooth window prefer
+        the trapezoid (the corrected quadrature's nuisance regressor then fits noise).
+    interval_frames : int, optional
+        Frames per interval (default: at least 60 intervals and twice the unknown count).
+    stride_frames : int, optional
+        Frames from one interval's start to the next (default: back to back; smaller strides
+        overlap the intervals, which averages endpoint noise).
+    affine : bool
+        Fit a constant offset d in x' = A x + B u + d (the int x dt columns).
+    rank_rtol : float
+        Relative singular-value threshold of the regressor's rank check.
+    """
+
+    window: str = "box"
+    quadrature: str = "corrected"
+    interval_frames: int | None = None
+    stride_frames: int | None = None
+    affine: bool = True
+    rank_rtol: float = 1e-8
+
+    def __post_init__(self) -> None:
+        """Refuse an unknown window or quadrature, or a rank_rtol <= 0 (one AftcError)."""
+        if self.quadrature not in QUADRATURES:
+            raise AftcError(f"quadrature must be one of {QUADRATURES}, got {self.quadrature!r}")
+        if self.window not in WINDOWS:
+            raise AftcError(f"window must be one of {WINDOWS}, got {self.window!r}")
+        positive("rank_rtol", self.rank_rtol)
+
+    def changes(self) -> dict[str, Any]:
+        """The fields that differ from the defaults, in field order (as results record them)."""
+        default = DataOptions()
+        return {
+            f.name: getattr(self, f.name)
+            for f in dataclasses.fields(self)
+            if getattr(self, f.name) != getattr(default, f.name)
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON dict of every field."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any]) -> DataOptions:
+        """Inverse of :meth:`to_dict`; missing fields take their defaults, unknown ones are
+        refused."""
+        return settings_from_dict(cls, raw, "learning data options")
+
+
+# Learner settings measured best on cvf streams (benchmarks/bench_learning_6dof.py): a smooth
+# window with trapezoid quadrature over 0.4 s intervals (1.6 % gain error for R = I, 1.1 % for
+# R = 0.01 I, against 5.8 % and 10.4 % with the box window and automatic intervals).
+LEARNER_INTERVAL_FRAMES = 48  # at plant.sim.DEFAULT_DT (120 Hz)
+LEARNER = DataOptions(
+    window="smooth", quadrature="trapezoid", interval_frames=LEARNER_INTERVAL_FRAMES
+)
+
+
+def learner_options(dt: float) -> DataOptions:
+    """:data:`LEARNER` with its interval kept at the same length in seconds at frame time
+    ``dt`` (the options of ``build_learning_data`` for streams logged at ``dt``)."""
+    from aftc_jsb.plant.sim import DEFAULT_DT
+
+    frames = max(int(round(LEARNER_INTERVAL_FRAMES * DEFAULT_DT / dt)), 2)
+    return dataclasses.replace(LEARNER, interval_frames=frames)

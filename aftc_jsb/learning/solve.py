@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -14,7 +15,7 @@ from aftc_jsb.learning.data import LearningData, implied_model
 from aftc_jsb.learning.pi import policy_iteration
 from aftc_jsb.learning.result import LearnResult, SolverOutput
 from aftc_jsb.learning.riccati import validate_weights
-from aftc_jsb.learning.settings import LearnSettings, check_method
+from aftc_jsb.learning.settings import DataOptions, LearnSettings, check_method
 from aftc_jsb.learning.vi import value_iteration
 from aftc_jsb.validate import matrix
 
@@ -33,15 +34,14 @@ def learn(
     P0: Any = None,
     settings: LearnSettings | None = None,
     provenance: Mapping[str, Any] | None = None,
-    **overrides: Any,
 ) -> LearnResult:
     """Learn K_t = R^-1 B^T P_t (20), P_t the stabilising solution of (19)/(21), from data.
 
     VI (default) starts from P0 (default 0, no stabilising gain needed); PI from the stabilising
     K0 (m x n).  ``settings`` (default ``LearnSettings()``) holds the stopping rules and step
-    control; ``overrides`` are LearnSettings fields (``tol`` and ``max_iter`` mean the chosen
-    method's), so ``learn(data, Q, R, tol=1e-9)`` works as before.  Raises AftcError when the
-    learner does not converge, P_t is indefinite, or the PI result does not stabilise.
+    control (``LearnSettings().replace(method, tol=1e-9)`` sets the chosen method's).  Raises
+    AftcError when the learner does not converge, P_t is indefinite, or the PI result does not
+    stabilise.
     """
     t0 = time.perf_counter()
     if not isinstance(data, LearningData):
@@ -50,8 +50,6 @@ def learn(
     st = settings if settings is not None else LearnSettings()
     if not isinstance(st, LearnSettings):
         raise AftcError(f"settings must be a LearnSettings, got {type(st).__name__}")
-    if overrides:
-        st = st.replace(method, **overrides)
     n, m = data.n, data.m
     Q, R = validate_weights(Q, R, n, m)
     if method == "vi":
@@ -64,6 +62,47 @@ def learn(
             raise AftcError("policy iteration needs a stabilising K0 (m x n); or use method='vi'")
         out = policy_iteration(data, Q, R, matrix("K0", K0, (m, n)), st)
     return _finish(data, Q, R, out, provenance, t0)
+
+
+@dataclass(frozen=True, eq=False)
+class Learner:
+    """Which learner runs from where, with what data: what learning from streams needs
+    besides the streams and the weights (:func:`aftc_jsb.learning.augmented.learn_augmented`).
+
+    Parameters
+    ----------
+    method : {"vi", "pi"}
+        Value iteration (from P0) or policy iteration (from the stabilising K0).
+    K0 : array_like, optional
+        PI's stabilising start (m x n); ignored by VI.
+    P0 : array_like, optional
+        VI's start (n x n, default 0).
+    settings : LearnSettings, optional
+        Stopping rules and step control (default ``LearnSettings()``).
+    data : DataOptions, optional
+        How the learning data are built (None: the caller's default).
+    """
+
+    method: str = "vi"
+    K0: Any = None
+    P0: Any = None
+    settings: LearnSettings | None = None
+    data: DataOptions | None = None
+
+    def learn(
+        self, data: LearningData, Q: Any, R: Any, provenance: Mapping[str, Any] | None = None
+    ) -> LearnResult:
+        """:func:`learn` on ``data`` with this method, start and settings."""
+        return learn(
+            data,
+            Q,
+            R,
+            self.method,
+            self.K0,
+            P0=self.P0,
+            settings=self.settings,
+            provenance=provenance,
+        )
 
 
 def _finish(

@@ -14,11 +14,10 @@ import numpy as np
 from scipy.linalg import expm
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.learning.data import LearningData, learning_data_from_integrals
+from aftc_jsb.learning.data import IntervalIntegrals, LearningData, learning_data_from_integrals
 from aftc_jsb.learning.riccati import check_plant
+from aftc_jsb.units import DEG_TO_RAD
 from aftc_jsb.validate import integer, matrix, positive, vector
-
-D2R = np.pi / 180.0
 
 
 class SyntheticStreams(NamedTuple):
@@ -127,9 +126,8 @@ def exact_learning_data(
     n, m = fxu.shape[1:]
     cxx = np.concatenate([np.zeros((1, n, n)), np.cumsum(fxx, axis=0)])
     cxu = np.concatenate([np.zeros((1, n, m)), np.cumsum(fxu, axis=0)])
-    return learning_data_from_integrals(
-        X[a], X[b], cxx[b] - cxx[a], cxu[b] - cxu[a], None, t[b] - t[a], dt=float(dt)
-    )
+    integrals = IntervalIntegrals(X[a], X[b], cxx[b] - cxx[a], cxu[b] - cxu[a], t[b] - t[a])
+    return learning_data_from_integrals(integrals, dt=float(dt))
 
 
 def approach_aircraft() -> tuple[np.ndarray, np.ndarray]:
@@ -140,11 +138,11 @@ def approach_aircraft() -> tuple[np.ndarray, np.ndarray]:
     """
     A = np.array(
         [
-            [-0.04, 0.10, 0.0, -9.81 * D2R, 0.0],
+            [-0.04, 0.10, 0.0, -9.81 * DEG_TO_RAD, 0.0],
             [-0.20, -0.70, 1.0, 0.0, 0.0],
             [0.01, -2.0, -1.2, 0.0, 0.0],
             [0.0, 0.0, 1.0, 0.0, 0.0],
-            [-0.061, -70 * D2R, 0.0, 70 * D2R, 0.0],
+            [-0.061, -70 * DEG_TO_RAD, 0.0, 70 * DEG_TO_RAD, 0.0],
         ]
     )
     B = np.array(

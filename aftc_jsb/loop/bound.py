@@ -75,10 +75,22 @@ def gain_bound(A: np.ndarray, B: np.ndarray, K: np.ndarray, R: np.ndarray, rho: 
     return _scan(radius, segment, rho, rate_hz)
 
 
+@dataclass(frozen=True)
+class LaggedLoop:
+    """The ZOH model with first-order actuator lags at one frame rate: z_{k+1} = Phi z_k +
+    Gamma u, the first ``n`` states being the model's own (the lags' follow)."""
+
+    Phi: np.ndarray
+    Gamma: np.ndarray
+    n: int
+    rate_hz: float
+
+
 def lagged_delayed_loop(A: np.ndarray, B: np.ndarray, lags: np.ndarray, rate_hz: float
-                        ) -> tuple[np.ndarray, np.ndarray, int]:  # fmt: skip
-    """(Phi, Gamma, n) of the model with first-order actuator lags (rad/s; inf: none) at the
-    frame rate; the loop closes through one frame of delay (:func:`delayed_radius`)."""
+                        ) -> LaggedLoop:  # fmt: skip
+    """The model with first-order actuator lags (rad/s; inf: none) at the frame rate; the
+    loop closes through one frame of delay (:func:`delayed_radius`)."""
+    lags = np.asarray(lags, dtype=float)
     n, m = B.shape
     lagged = [j for j in range(m) if math.isfinite(lags[j])]
     Ac = np.zeros((n + len(lagged), n + len(lagged)))
@@ -91,7 +103,7 @@ def lagged_delayed_loop(A: np.ndarray, B: np.ndarray, lags: np.ndarray, rate_hz:
     for j in set(range(m)) - set(lagged):
         Bc[:n, j] = B[:, j]
     plant = discretize(Ac, Bc, 1.0 / rate_hz)
-    return plant.Phi, plant.Gamma, n
+    return LaggedLoop(plant.Phi, plant.Gamma, n, rate_hz)
 
 
 def delayed_radius(Phi: np.ndarray, Gamma: np.ndarray, n: int, rho: np.ndarray,
@@ -105,18 +117,18 @@ def delayed_radius(Phi: np.ndarray, Gamma: np.ndarray, n: int, rho: np.ndarray,
     return float(np.max(np.abs(np.linalg.eigvals(M))))
 
 
-def gain_bound_actuators(A: np.ndarray, B: np.ndarray, K: np.ndarray, R: np.ndarray,
-                         rho: np.ndarray, eps: float, rate_hz: float, lags: np.ndarray,
-                         segment: str = "") -> GainBound:  # fmt: skip
+def gain_bound_actuators(loop: LaggedLoop, K: np.ndarray, R: np.ndarray, rho: np.ndarray,
+                         eps: float, segment: str = "") -> GainBound:  # fmt: skip
     """:func:`gain_bound` for the loop the 6-DOF closes: the actuator lags and JSBSim's
-    one-frame delay included (rate and position limits are not: they are not linear)."""
-    Phi, Gamma, n = lagged_delayed_loop(A, B, np.asarray(lags, float), rate_hz)
+    one-frame delay included (rate and position limits are not: they are not linear).
+    ``loop``: :func:`lagged_delayed_loop` of the model at the frame rate (one for every
+    segment of a schedule)."""
     RK, rho = R @ K, np.asarray(rho, dtype=float)
 
     def radius(c: float) -> float:
-        return delayed_radius(Phi, Gamma, n, rho, eps * K + c * RK)
+        return delayed_radius(loop.Phi, loop.Gamma, loop.n, rho, eps * K + c * RK)
 
-    return _scan(radius, segment, rho, rate_hz)
+    return _scan(radius, segment, rho, loop.rate_hz)
 
 
 def _scan(radius: Callable[[float], float], segment: str, rho: np.ndarray,

@@ -1,109 +1,38 @@
 """The per-frame loop of both plants. Time-only terms are tabulated before it
 (:mod:`aftc_jsb.loop.tables`); per frame only JSBSim property reads/writes and one compiled
-call (:func:`aftc_jsb.loop.kernel.frame`) run, into preallocated arrays named in
-:mod:`aftc_jsb.loop.layout`."""
+call (:func:`aftc_jsb.loop.kernel.frame`) run, on the containers of
+:mod:`aftc_jsb.loop.layout`. :func:`aftc_jsb.loop.assemble.build_loop` builds it."""
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from aftc_jsb.loop import kernel
-from aftc_jsb.loop.equations import (
-    LAW_ADAPTIVE,
-    LAW_EXTERNAL,
-    divergence_message,
-    guard_bits,
-    project_estimates,
-)
+from aftc_jsb.loop.equations import divergence_message
 from aftc_jsb.loop.law import ControlLaw
 from aftc_jsb.loop.layout import (
-    CI_LAG,
-    CI_MAX,
-    CI_MIN,
-    CI_RATE,
-    EST_DIVERGED,
-    EST_K4,
-    EST_K5,
-    EST_NORM,
     FLAG_LINEAR,
     FLAG_SHIP,
     FLAG_SIX,
-    FT_HI,
-    FT_LO,
-    FT_RHO,
-    FT_SIGMA,
-    FT_UD,
-    IO_CMD,
-    IO_DIST,
-    IO_POS,
-    IO_RAW,
-    IO_ROWS,
-    IO_WIDTH,
     LINEAR_LIMIT,
-    N_WORK,
-    P_ACTUATORS,
-    P_BOUND,
-    P_CMD_PATH,
-    P_DELAY,
-    P_DS,
-    P_DT,
-    P_EPS,
-    P_GUARDS,
-    P_INTEGRAL,
-    P_LIMITS,
-    P_N_INTEGRAL,
-    P_OFFSETS,
-    P_R4,
-    P_R5,
-    P_SIZE,
-    P_TERRAIN_FT,
     PLANT_LINEAR,
     PLANT_SIX,
-    TAB_CBAR,
-    TAB_GAMMA,
-    W_EST,
-    W_ROWS,
-    W_U,
-    W_X,
-    check_inputs,
+    LoopConstants,
+    Plants,
 )
 from aftc_jsb.loop.outputs import RunLog
-from aftc_jsb.loop.rungs import (
-    SAMPLED,
-    check_rate,
-    linear_rung_flags,
-    same_rate,
-    trim_at_rate,
-)
-from aftc_jsb.loop.schedule import Schedule
-from aftc_jsb.loop.ship import ShipInLoop, Trajectory
-from aftc_jsb.loop.sixdof import SixDofPlant, deviation_limits, input_constants
-from aftc_jsb.loop.tables import (
-    emulate_jsbsim_faults,
-    fault_tables,
-    jsbsim_fault_overrides,
-    law_tables,
-)
+from aftc_jsb.loop.ship import ShipInLoop, ShipTables, Trajectory
+from aftc_jsb.loop.sixdof import SixDofPlant
+from aftc_jsb.loop.tables import FaultTables, LawTables
 from aftc_jsb.loop.user_law import law_raised, output_failure
 from aftc_jsb.loop.wall_clock import WallClock, WallClockExpired
-from aftc_jsb.plant.actuators import read_actuators
-from aftc_jsb.plant.coords import (
-    N_STATES,
-    OFF_SIZE,
-    RAW_AGL,
-    RAW_ALPHA,
-    RAW_H,
-    RAW_T,
-    STATE_NAMES,
-    PaperCoordinates,
-    paper_coordinates,
-    schedule_table,
-)
+from aftc_jsb.plant.coords import N_STATES, RAW_AGL, RAW_ALPHA, RAW_H, RAW_T
 from aftc_jsb.plant.envelope import (
-    LIM_SIZE,
     STOP_DECK,
     STOP_DIVERGED,
     STOP_GROUND_CONTACT,
@@ -112,145 +41,103 @@ from aftc_jsb.plant.envelope import (
     Envelope,
     stop_message,
 )
-from aftc_jsb.plant.linear_plant import discretize
-from aftc_jsb.plant.linearize import LinearModel
-from aftc_jsb.plant.trim import TrimPoint, restore
-from aftc_jsb.scenario.expression import pack_program
-from aftc_jsb.scenario.parse import Scenario
 
 GEAR_CHECK_AGL_FT = 30.0  # weight-on-wheels is read only below this height
 ExternalLaws = dict[str, ControlLaw]
 
 
+@dataclass
+class LoopParts:
+    """What the running loop touches, built by :func:`aftc_jsb.loop.assemble.build_loop`.
+
+    Attributes
+    ----------
+    plants : tuple of str
+        The plants flown (``6dof``, ``linear``).
+    envelope : Envelope
+        The 6-DOF's stops (for their messages).
+    dt, frames : float, int
+        Frame period (s) and frames of the run.
+    log : RunLog
+        The preallocated log.
+    law, kernel_plants, constants, IO, ship_tables
+        The compiled frame's containers.
+    kind : int
+        The law the frame evaluates (LAW_EXTERNAL: Python laws).
+    faults : FaultTables
+        The 6-DOF's eq. 17 table, for the FCS fault layer's writes.
+    commands : ndarray
+        The values the 6-DOF's property writes take (a view into ``IO``).
+    six, ship, track : SixDofPlant, ShipInLoop, Trajectory or None
+        The JSBSim plant, the ship in the loop, the trajectory log.
+    external : dict or None
+        The Python law per plant.
+    clock : WallClock
+        The run's wall-clock limit.
+    limits : ndarray or None
+        Position limits as deviations from trim (rows: min, max).
+    saturation : tuple of ndarray or None
+        (lo, hi, position_trim, position_scale) for the log's saturation flags after the run.
+    """
+
+    plants: tuple[str, ...]
+    envelope: Envelope
+    dt: float
+    frames: int
+    log: RunLog
+    law: LawTables
+    kernel_plants: Plants
+    constants: LoopConstants
+    IO: np.ndarray
+    ship_tables: ShipTables
+    kind: int
+    faults: FaultTables
+    commands: np.ndarray
+    six: SixDofPlant | None
+    ship: ShipInLoop | None
+    track: Trajectory | None
+    external: ExternalLaws | None
+    clock: WallClock
+    limits: np.ndarray | None
+    saturation: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None
+
+
 class ClosedLoop:
     """Both plants, frame by frame, until the end or until both stop."""
 
-    def __init__(
-        self,
-        scenario: Scenario,
-        point: TrimPoint,
-        model: LinearModel,
-        schedule: Schedule | None,
-        plants: tuple[str, ...],
-        envelope: Envelope,
-        external: Callable[[], ExternalLaws] | None = None,
-        rate_hz: float | None = None,
-        linear_rung: str = SAMPLED,
-        c_bar: tuple[float, ...] | None = None,
-        track: bool = False,
-    ) -> None:
-        self.scenario, self.plants, self.envelope = scenario, plants, envelope
-        self.linear_rung = linear_rung
-        self.actuators_on, self.delay_on = linear_rung_flags(linear_rung)
+    def __init__(self, parts: LoopParts) -> None:
+        self.plants, self.envelope = parts.plants, parts.envelope
+        self.dt, self.frames, self.log = parts.dt, parts.frames, parts.log
+        self.six, self.ship, self.track = parts.six, parts.ship, parts.track
+        self.external, self.clock, self.limits = parts.external, parts.clock, parts.limits
         self.info: dict[str, object] = {}  # what the run used (filled by the runner)
-        self.m = m = len(scenario.input_names)
-        check_inputs(m)
-        self.rate_hz = check_rate(rate_hz) if rate_hz is not None else 1.0 / point.dt
-        same = rate_hz is None or same_rate(point.dt, self.rate_hz)
-        self.dt = point.dt if same else 1.0 / self.rate_hz
-        self.frames = int(round(scenario.duration_s / self.dt))
-        self.q = len(scenario.law.integral)  # integrator states z of the law (0: the paper's)
-        self.log = RunLog(self.frames, m, scenario.input_names, self.dt, scenario.law.integral)
-        self.terminations = {p: "completed" for p in plants}
-        self.alive = {p: True for p in plants}
-        self.faults = fault_tables(scenario, self.log.t, self.dt)
-        self.log.fault_table[:] = self.faults.FT[FT_RHO : FT_UD + 1]
-        self.law = law_tables(scenario, schedule, self.log.t, m, c_bar)
-        self.external = external() if external else None
-        self.kind = LAW_EXTERNAL if self.external else self.law.kind
-        self.clock = WallClock(scenario.timeout_s)  # the run's wall-clock limit, if any
-        kernel.warm_up(m)
-        point_at_rate = trim_at_rate(point, self.rate_hz) if "6dof" in plants else point
-        self.six = SixDofPlant(point_at_rate, scenario, envelope) if "6dof" in plants else None
-        self.ship = (
-            ShipInLoop(scenario.ship, self.six.sim, point_at_rate, self.frames)
-            if self.six is not None and scenario.ship is not None
-            else None
-        )
-        if self.ship is not None:  # the air wake's wind goes out with the commands
-            self.six.writes = self.six.writes + self.ship.wind_writes()
-        self.track = Trajectory(self.six.sim, self.frames) if self.six and track else None
-        self.log.carrier = self.ship.CL if self.ship else None
-        self.log.trajectory = self.track.TR if self.track else None
-        coords = self.six.coords if self.six else paper_coordinates(point)
-        self.position_trim = np.array(coords.position_trim)
-        self.ref = scenario.faults.reference_deviation(coords.position_trim)
-        sim = self.six.sim if self.six else restore(point)
-        self.limits = deviation_limits(sim, coords.position_trim)
-        self.actuators = read_actuators(sim, coords.position_trim)
-        self.overrides = jsbsim_fault_overrides(scenario, sim, self.position_trim, self.ref)
-        self.FT_lin = emulate_jsbsim_faults(self.faults, self.overrides, self.log.t)
-        self.position_scale = np.array(coords.position_per_unit)
-        self.layer_on = self.six is not None and not self.six.layer.on_command_path
-        self.six_on, self.lin_on = "6dof" in plants, "linear" in plants
+        self.terminations = {p: "completed" for p in self.plants}
+        self.alive = {p: True for p in self.plants}
+        self.six_on, self.lin_on = "6dof" in self.plants, "linear" in self.plants
+        self._parts = parts
+        self._state = parts.kernel_plants.state  # both plants' PLANT_STATE records
+        self._lin_diverged = self._state["diverged"][PLANT_LINEAR : PLANT_LINEAR + 1]
+        io = parts.IO
+        self._raw_view = io["raw"][0, :RAW_AGL]  # the STATE_PROPERTIES values
+        self._pos = io["pos"][0, : len(parts.constants.inputs)]
+        self._io = io[0]
+        self._m = len(parts.constants.inputs)
+        self._q = int(parts.constants.params[0]["n_integral"])
         self._x_prev = np.zeros((2, N_STATES))  # x at each plant's last external compute
-        self._pack(scenario, model, coords)
-
-    # ------------------------------------------------------------------ set-up
-
-    def _pack(self, scenario: Scenario, model: LinearModel, coords: PaperCoordinates) -> None:
-        """The packed arrays the frame kernel takes (layout.py), and views into them."""
-        six, m = self.six, self.m
-        self.FT = np.ascontiguousarray(np.stack([self.faults.FT, self.FT_lin]))
-        self.P = self._parameters(coords)
-        self.CI = input_constants(coords, self.ref)
-        for j, act in enumerate(self.actuators):
-            self.CI[CI_LAG, j], self.CI[CI_RATE, j] = act.lag_rad_s, act.rate_limit
-            self.CI[CI_MIN, j], self.CI[CI_MAX, j] = act.min_dev, act.max_dev
-        self.IO = np.zeros((IO_ROWS, IO_WIDTH))
-        self.raw_view = self.IO[IO_RAW, :RAW_AGL]  # the STATE_PROPERTIES values
-        self.pos = self.IO[IO_POS, :m]
-        rows = (
-            IO_DIST + 1
-            if any(j >= IO_WIDTH for _, _, j in (six.writes if six else []))
-            else IO_CMD + 1
-        )
-        self.commands = self.IO[IO_CMD:rows].reshape(-1)  # a view: the writes' source
-        ds, self.TT = schedule_table(six.schedule if six else None, scenario.input_names)
-        self.P[P_DS] = ds
-        self.W = np.zeros((2, W_ROWS, N_WORK))
-        self.lin_est = self.W[PLANT_LINEAR, W_EST]
-        adaptive = self.law.kind == LAW_ADAPTIVE  # other laws have no estimates to log
-        k4, k5 = (scenario.law.k4_hat0, scenario.law.k5_hat0) if adaptive else (math.nan,) * 2
-        if adaptive and "projection" in scenario.law.guards:  # the guard starts inside its set
-            gam = self.law.gam
-            k4, k5 = project_estimates(
-                k4, k5, gam[TAB_GAMMA, 0], gam[TAB_CBAR, 0], scenario.law.r4, scenario.law.r5
-            )
-        for p in (PLANT_SIX, PLANT_LINEAR):
-            self.W[p, W_X, :N_STATES] = scenario.x0  # z = 0
-            self.W[p, W_EST, EST_K4], self.W[p, W_EST, EST_K5] = k4, k5
-        disc = discretize(model.a, model.b, self.dt)
-        self.PG = np.ascontiguousarray(np.hstack([disc.Phi, disc.Gamma]))
-        self.G = pack_program(tuple(g.source for g in scenario.disturbance.G))
-        self.args = (
-            self.law.M_tab, self.law.seg, self.law.gam, self.FT, self.P, self.CI, self.IO,
-            self.TT, self.W, self.log.LL, self.PG, self.G,
-        )  # fmt: skip
-        ship_arrays = (self.ship.SV, self.ship.TB) if self.ship else kernel.NO_SHIP
-        self.frame_args = (*self.args, *ship_arrays)
-        self.ship_flag = FLAG_SHIP if self.ship else 0
-        self._kernel = kernel.frame
-        changed = set(np.flatnonzero(self.faults.changed).tolist())
-        self.layer_frames = changed | self.faults.malfunction_frames if self.layer_on else set()
-
-    def _parameters(self, coords: PaperCoordinates) -> np.ndarray:
-        """The parameter vector P (P_* layout)."""
-        law = self.scenario.law
-        P = np.zeros(P_SIZE)
-        P[P_OFFSETS : P_OFFSETS + OFF_SIZE] = coords.offsets
-        P[P_LIMITS : P_LIMITS + LIM_SIZE] = self.envelope.limits()
-        P[P_CMD_PATH] = 1.0 if (self.six and self.six.layer.on_command_path) else 0.0
-        P[P_EPS], P[P_R4], P[P_R5], P[P_BOUND] = law.eps, law.r4, law.r5, law.bound
-        P[P_DT] = self.dt
-        P[P_TERRAIN_FT] = self.six.terrain_ft if self.six else 0.0
-        P[P_ACTUATORS] = 1.0 if self.actuators_on else 0.0
-        P[P_DELAY] = 1.0 if self.delay_on else 0.0
-        P[P_GUARDS] = guard_bits(law.guards)
-        P[P_N_INTEGRAL] = self.q
-        for r, state in enumerate(law.integral):
-            P[P_INTEGRAL + r] = STATE_NAMES.index(state)
-        return P
+        self._args = (parts.law, parts.kernel_plants, parts.constants, io)
+        self._frame_args = (*self._args, parts.ship_tables)
+        self._ship_flag = 0 if parts.ship is None else FLAG_SHIP
+        self._kernel: Callable[..., Any] = kernel.compiled(
+            kernel.frame, (0, FLAG_SIX, *self._frame_args)
+        )  # numba's compiled frame, called without its type dispatch
+        self._after: Callable[..., Any] = kernel.log_six_after
+        if self.external:  # the Python-law path's kernels, compiled for these containers
+            self._kernel = kernel.compiled(kernel.frame_external, (0, FLAG_SIX, *self._args))
+            self._after = kernel.compiled(kernel.log_six_after, (0, parts.kind, *self._args))
+        faults = parts.faults
+        changed = set(np.flatnonzero(faults.changed).tolist())
+        layer_on = self.six is not None and not self.six.layer.on_command_path
+        self._layer_frames = changed | faults.malfunction_frames if layer_on else set()
 
     def injection_note(self) -> str:
         """Where the faults were injected."""
@@ -270,10 +157,8 @@ class ClosedLoop:
         if self.six_on and count > 0:  # the last frame's log and estimates
             self._read_positions()
             self._six_after(count - 1)
-        if self.limits is not None:
-            lo = np.maximum(self.limits[0], self.FT_lin[FT_LO])
-            hi = np.minimum(self.limits[1], self.FT_lin[FT_HI])
-            self.log.mark_saturation(lo, hi, self.position_trim, self.position_scale)
+        if self._parts.saturation is not None:
+            self.log.mark_saturation(*self._parts.saturation)
         return count
 
     def _frames(self) -> int:
@@ -305,61 +190,63 @@ class ClosedLoop:
             if self.alive[p]:
                 self.terminations[p] = termination
 
+    def _sixdof(self) -> SixDofPlant:
+        """The JSBSim plant, on the paths that run only when the 6-DOF flies."""
+        six = self.six
+        assert six is not None  # six_on (and so these paths) needs "6dof" in the plants
+        return six
+
     def _read_positions(self) -> None:
-        self.pos[:] = [get() for get in self.six.pos_get]
+        self._pos[:] = [get() for get in self._sixdof().pos_get]
 
     def _read_state(self) -> list[float]:
-        values = [get() for get in self.six.raw_get]
-        self.raw_view[:] = values
+        values = [get() for get in self._sixdof().raw_get]
+        self._raw_view[:] = values
         return values
 
     def _six_after(self, k: int) -> None:
         """Log frame k of the 6-DOF and advance its estimates (its step has run)."""
-        kernel.six_after(
-            k, self.kind, self.law.gam[TAB_GAMMA, k], self.law.gam[TAB_CBAR, k], self.P,
-            self.CI, self.FT[PLANT_SIX], self.pos,
-            self.W[PLANT_SIX], self.log.LL[PLANT_SIX],
-        )  # fmt: skip
+        self._after(k, self._parts.kind, *self._args)
 
     def _frame(self, k: int) -> bool:
         """One frame of both plants; False once neither flies."""
         six_on = self.six_on
-        if six_on:
-            six = self.six
+        six = self.six
+        if six_on and six is not None:  # six_on implies the plant: narrowed once per frame
             raw = [get() for get in six.raw_get]
-            self.raw_view[:] = raw
+            self._raw_view[:] = raw
             if k > 0:
-                self.pos[:] = [get() for get in six.pos_get]
+                self._pos[:] = [get() for get in six.pos_get]
             if self.track is not None:
                 self.track.read(k)
-            if self._ground_contact(raw):
+            if self._ground_contact(six, raw):
                 if k > 0:
                     self._six_after(k - 1)
                 self._stop("6dof", STOP_GROUND_CONTACT, k)
                 six_on = False
-        flags = (FLAG_SIX | self.ship_flag if six_on else 0) | (FLAG_LINEAR if self.lin_on else 0)
-        code, big = self._kernel(k, flags, self.kind, *self.frame_args)
+        flags = (FLAG_SIX | self._ship_flag if six_on else 0) | (FLAG_LINEAR if self.lin_on else 0)
+        code, big = self._kernel(k, flags, *self._frame_args)
         if code != STOP_NONE:
             self._stop("6dof", code, k)
-        elif six_on:
-            self._write_and_step(k)
-        if self.lin_on and (big > LINEAR_LIMIT or self.lin_est[EST_DIVERGED]):
+        elif six_on and six is not None:
+            self._write_and_step(six, k)
+        if self.lin_on and (big > LINEAR_LIMIT or self._lin_diverged[0]):
             self._stop(
                 "linear", STOP_STATE_DIVERGED if big > LINEAR_LIMIT else STOP_DIVERGED, k + 1
             )
         return self.six_on or self.lin_on
 
-    def _ground_contact(self, raw: list[float]) -> bool:
+    @staticmethod
+    def _ground_contact(six: SixDofPlant, raw: list[float]) -> bool:
         """Weight on wheels, read only near the ground (``raw``: the state values)."""
-        return raw[RAW_H] - self.six.terrain_ft < GEAR_CHECK_AGL_FT and self.six.ground_contact()
+        return raw[RAW_H] - six.terrain_ft < GEAR_CHECK_AGL_FT and six.ground_contact()
 
-    def _write_and_step(self, k: int) -> None:
+    def _write_and_step(self, six: SixDofPlant, k: int) -> None:
         """The 6-DOF's side of frame k after the kernel: fault layer (on the frames it
         changes), command and disturbance properties, gust start, JSBSim's step."""
-        six = self.six
-        if k in self.layer_frames:
+        if k in self._layer_frames:
             self._six_fault_layer(k)
-        values = self.commands.tolist()
+        values = self._parts.commands.tolist()
         for setter, base, j in six.writes:
             setter(base + values[j])
         if k == six.gust_frame:
@@ -372,9 +259,9 @@ class ClosedLoop:
         six_on = self.six_on and self._external_six(k, t)
         lin_on = self.lin_on and self._external_compute("linear", PLANT_LINEAR, t)
         flags = (FLAG_SIX if six_on else 0) | (FLAG_LINEAR if lin_on else 0)
-        big = kernel.frame_external(k, flags, *self.args)
+        big = self._kernel(k, flags, *self._args)
         if six_on:
-            self._write_and_step(k)
+            self._write_and_step(self._sixdof(), k)
         if lin_on:
             diverged = self._external_advance("linear", PLANT_LINEAR, t)  # None: it failed
             if diverged is not None and (big > LINEAR_LIMIT or diverged):
@@ -384,9 +271,10 @@ class ClosedLoop:
 
     def _external_six(self, k: int, t: float) -> bool:
         """The 6-DOF's part of an external-law frame before the kernel; False if it stops."""
+        six = self._sixdof()
         raw = self._read_state()
-        self.IO[IO_RAW, RAW_AGL] = raw[RAW_H] - self.six.terrain_ft
-        self.IO[IO_RAW, RAW_T] = t
+        self._io["raw"][RAW_AGL] = raw[RAW_H] - six.terrain_ft
+        self._io["raw"][RAW_T] = t
         diverged: bool | None = False
         if k > 0:
             self._read_positions()
@@ -397,12 +285,13 @@ class ClosedLoop:
         if self.track is not None:
             self.track.read(k)
         code = STOP_NONE
-        if self.ship is not None and self.ship.frame(k, t, self.dt, self.IO):
+        if self.ship is not None and self.ship.frame(k, t, self.dt, self._parts.IO):
             code = STOP_DECK  # the kernel path does this inside the compiled frame
-        elif self._ground_contact(raw):
+        elif self._ground_contact(six, raw):
             code = STOP_GROUND_CONTACT
         if code == STOP_NONE:
-            code = kernel.six_state(self.IO[IO_RAW], self.P, self.TT, self.W[PLANT_SIX])
+            p = self._parts
+            code = kernel.six_state_now(p.kernel_plants, p.constants, p.IO)
         if code == STOP_NONE and diverged:
             code = STOP_DIVERGED
         if code != STOP_NONE:
@@ -410,24 +299,29 @@ class ClosedLoop:
             return False
         return self._external_compute("6dof", PLANT_SIX, t)
 
+    def _external_law(self, plant: str) -> ControlLaw:
+        """``plant``'s Python law, on the paths that run only with Python laws."""
+        assert self.external is not None  # run() takes _frame_external only with them
+        return self.external[plant]
+
     def _external_compute(self, plant: str, p: int, t: float) -> bool:
-        """The Python law's u and estimates into plant p's work rows; False (the plant has
+        """The Python law's u and estimates into plant p's state; False (the plant has
         stopped, its termination naming why) if the law raised or gave no finite u.
 
         A raise of any exception but KeyboardInterrupt (an interrupt) and WallClockExpired
         (the wall-clock limit) is the law's failure; those two go on up and end the run."""
-        law, S = self.external[plant], self.W[p]
-        x, u = self._x_prev[p], S[W_U, : self.m]
-        x[:] = S[W_X, :N_STATES]
+        law, S = self._external_law(plant), self._state
+        x, u = self._x_prev[p], S["u"][p, : self._m]
+        x[:] = S["x"][p, :N_STATES]
         u.fill(math.nan)  # what the law leaves unwritten shows as non-finite
         clock = self.clock
         clock.enter()
         try:
             ret = law.compute(t, x, u)
-            if self.q:  # the law's own integrals, for the log
-                S[W_X, N_STATES : N_STATES + self.q] = getattr(law, "z", np.nan)
-            S[W_EST, EST_K4], S[W_EST, EST_K5] = law.k4_hat, law.k5_hat
-            S[W_EST, EST_NORM] = getattr(law, "norm_RKx", math.nan)
+            if self._q:  # the law's own integrals, for the log
+                S["x"][p, N_STATES : N_STATES + self._q] = getattr(law, "z", np.nan)
+            S["k4_hat"][p], S["k5_hat"][p] = law.k4_hat, law.k5_hat
+            S["norm_RKx"][p] = getattr(law, "norm_RKx", math.nan)
         except (Exception, SystemExit) as exc:
             failure: str | None = law_raised(exc, t)
         else:
@@ -442,7 +336,7 @@ class ClosedLoop:
     def _external_advance(self, plant: str, p: int, t: float) -> bool | None:
         """The Python law's ``advance`` over [t, t + dt); whether it has diverged, or None
         (the plant has stopped, its termination naming why) if it raised."""
-        law = self.external[plant]
+        law = self._external_law(plant)
         clock = self.clock
         clock.enter()
         try:
@@ -468,21 +362,22 @@ class ClosedLoop:
         self.terminations[plant] = termination
 
     def _reason(self, plant: str, code: int) -> str:
-        p = PLANT_SIX if plant == "6dof" else PLANT_LINEAR
+        S = self._state[PLANT_SIX if plant == "6dof" else PLANT_LINEAR]
         if code == STOP_DIVERGED:
             if self.external:
                 return _divergence_words(self.external[plant])
-            est = self.W[p, W_EST]
-            return divergence_message(est[EST_K4], est[EST_K5], self.P[P_BOUND])
-        raw = self.IO[IO_RAW]
-        return stop_message(code, self.W[p, W_X], raw[RAW_ALPHA], raw[RAW_AGL], self.envelope)
+            bound = self._parts.constants.params[0]["bound"]
+            return divergence_message(S["k4_hat"], S["k5_hat"], bound)
+        raw = self._io["raw"]
+        return stop_message(code, S["x"], raw[RAW_ALPHA], raw[RAW_AGL], self.envelope)
 
     def _six_fault_layer(self, k: int) -> None:
         """eq. 17 parameters and JSBSim malfunctions into the FCS, on the frames they change."""
-        layer, FT = self.six.layer, self.faults.FT
-        if self.faults.changed[k]:
-            layer.write(k * self.dt, FT[FT_RHO, k], FT[FT_SIGMA, k], FT[FT_UD, k])
-        if k in self.faults.malfunction_frames:
+        layer, faults = self._sixdof().layer, self._parts.faults
+        if faults.changed[k]:
+            row = faults.FT[k]
+            layer.write(k * self.dt, row["rho"], row["sigma"], row["u_d"])
+        if k in faults.malfunction_frames:
             layer.switch_malfunctions(k * self.dt)
 
 

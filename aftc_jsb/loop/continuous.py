@@ -13,6 +13,7 @@ failure (its message is the reason).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,19 +21,7 @@ from scipy.integrate import solve_ivp
 
 from aftc_jsb.loop.equations import LAW_ADAPTIVE, LAW_NONE, divergence_message
 from aftc_jsb.loop.equations import control_terms as _control_terms
-from aftc_jsb.loop.layout import (
-    LINEAR_LIMIT,
-    LOG_DIST,
-    LOG_EST,
-    LOG_K4,
-    LOG_K5,
-    LOG_NORM,
-    LOG_U,
-    LOG_UCMD,
-    LOG_X,
-    PLANT_LINEAR,
-    TAB_CBAR,
-)
+from aftc_jsb.loop.layout import LINEAR_LIMIT, PLANT_LINEAR, log_view
 from aftc_jsb.loop.outputs import RunLog
 from aftc_jsb.loop.tables import FaultOverride, LawTables
 from aftc_jsb.plant.coords import N_STATES, STATE_NAMES
@@ -64,6 +53,18 @@ class ContinuousSettings:
     index: np.ndarray  # the state each integral z_r integrates (empty: no integral action)
 
 
+@dataclass(frozen=True)
+class _Stop:
+    """A terminal event of ``solve_ivp``: the integration stops where ``margin(z)`` crosses
+    zero (scipy reads the ``terminal`` attribute)."""
+
+    margin: Callable[[np.ndarray], float]
+    terminal: bool = True
+
+    def __call__(self, t: float, z: np.ndarray) -> float:
+        return self.margin(z)
+
+
 class ContinuousPlant:
     """The linear model in continuous time, the law evaluated at every solver step."""
 
@@ -75,7 +76,7 @@ class ContinuousPlant:
         self.scenario, self.log, self.m = scenario, log, len(scenario.input_names)
         c_bar = np.full(len(law.M_tab), np.inf)
         if "boundary_layer" in sl.guards and len(law.seg):
-            c_bar[law.seg] = law.gam[TAB_CBAR]
+            c_bar[law.seg] = law.c_bar
         self.cfg = ContinuousSettings(
             np.asarray(model.a, float), np.asarray(model.b, float), law.kind, law.M_tab,
             np.asarray(switch_times, float), sl.eps, sl.r4, sl.r5, sl.bound, ref, overrides,
@@ -105,7 +106,7 @@ class ContinuousPlant:
         seg = int(np.searchsorted(c.switch_times, t, side="right"))
         g = float(self.gamma(t)) if self.gamma is not None else 1.0
         s, _ = _control_terms(
-            c.kind, c.M_tab[seg], xi, c.eps, k4, k5, g, self._terms, self._u, c.c_bar[seg]
+            c.kind, c.M_tab[seg], xi, c.eps, (k4, k5), g, (self._terms, self._u), c.c_bar[seg]
         )
         x = xi[:N_STATES]
         self.scenario.faults.evaluate(t, self._rho, self._sigma, self._ud)
@@ -133,8 +134,9 @@ class ContinuousPlant:
         out = np.empty_like(z)
         out[:N_STATES] = self.cfg.A @ xi[:N_STATES] + self.cfg.B @ self._uc
         out[N_STATES:nx] = xi[self.cfg.index]
-        if self.cfg.kind == LAW_ADAPTIVE:
-            g = float(self.gamma(t))
+        gamma = self.gamma  # set for the adaptive law only
+        if self.cfg.kind == LAW_ADAPTIVE and gamma is not None:
+            g = float(gamma(t))
             out[nx] = -self.cfg.r4 * g * k4 + 2.0 * self.cfg.r4 * s  # (30), erratum 3
             out[nx + 1] = -self.cfg.r5 * g * k5 + self.cfg.r5 * s * s  # (31), erratum 2
         else:
@@ -189,18 +191,16 @@ class ContinuousPlant:
             return False, z, count
         return True, sol.y[:, -1], count
 
-    def _events(self) -> list:
+    def _events(self) -> list[_Stop]:
         """Stops: the state beyond LINEAR_LIMIT, an estimate beyond the bound."""
 
-        def state_diverged(t: float, z: np.ndarray) -> float:
+        def state_diverged(z: np.ndarray) -> float:
             return LINEAR_LIMIT - float(np.max(np.abs(z[:N_STATES])))
 
-        def estimates_diverged(t: float, z: np.ndarray) -> float:
+        def estimates_diverged(z: np.ndarray) -> float:
             return self.cfg.bound - float(max(z[self.nx], z[self.nx + 1]))
 
-        for ev in (state_diverged, estimates_diverged):
-            ev.terminal = True
-        return [state_diverged, estimates_diverged]
+        return [_Stop(state_diverged), _Stop(estimates_diverged)]
 
     def _event_reason(self, z: np.ndarray) -> str:
         if float(np.max(np.abs(z[:N_STATES]))) >= LINEAR_LIMIT * (1 - 1e-9):
@@ -214,12 +214,12 @@ class ContinuousPlant:
         adaptive = self.cfg.kind == LAW_ADAPTIVE
         k4, k5 = (z[nx], z[nx + 1]) if adaptive else (math.nan, math.nan)
         s = self._inputs(t, xi, k4 if adaptive else 0.0, k5 if adaptive else 0.0)
-        L, m = self.log.LL[PLANT_LINEAR, k], self.m
-        L[LOG_X, :nx] = xi
-        L[LOG_UCMD, :m] = self._u
-        L[LOG_U, :m] = self._uc
-        L[LOG_DIST, :m] = self._dist
-        L[LOG_EST, LOG_K4], L[LOG_EST, LOG_K5] = k4, k5
-        L[LOG_EST, LOG_NORM] = s if adaptive else math.nan
+        L, m = log_view(self.log.LL)[PLANT_LINEAR, k], self.m
+        L["x"][:nx] = xi
+        L["u_cmd"][:m] = self._u
+        L["u"][:m] = self._uc
+        L["dist"][:m] = self._dist
+        L["k4_hat"], L["k5_hat"] = k4, k5
+        L["norm_RKx"] = s if adaptive else math.nan
         if self.cfg.kind == LAW_NONE:
-            L[LOG_UCMD, :m] = 0.0
+            L["u_cmd"][:m] = 0.0

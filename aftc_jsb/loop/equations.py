@@ -18,6 +18,10 @@ import math
 import numpy as np
 from numba import njit
 
+from aftc_jsb.jit import register_with_numba
+
+register_with_numba()  # numba sees the lower layers' lazily built functions (aftc_jsb.jit)
+
 LAW_NONE, LAW_LQR, LAW_ADAPTIVE, LAW_EXTERNAL = 0, 1, 2, 3  # external: u from a Python law
 LAW_KINDS = {"none": LAW_NONE, "lqr": LAW_LQR, "adaptive": LAW_ADAPTIVE}
 GAIN_K, GAIN_RK = 0, 1
@@ -72,20 +76,21 @@ def control_terms(
     M: np.ndarray,
     x: np.ndarray,
     eps: float,
-    k4_hat: float,
-    k5_hat: float,
+    k_hat: tuple[float, float],
     gamma: float,
-    terms: np.ndarray,
-    u: np.ndarray,
+    out: tuple[np.ndarray, np.ndarray],
     c_bar: float = math.inf,
 ) -> tuple[float, bool]:
-    """u = K1 + K2 + K3 (23) into ``u``, the terms into ``terms``; returns (||R K_t x||, finite).
+    """u = K1 + K2 + K3 (23) into ``out = (terms, u)``: the terms K1, K2, K3 (TERM_* rows of
+    ``terms``) and u; ``k_hat = (k4_hat, k5_hat)``. Returns (||R K_t x||, finite).
 
     Adaptive: K1 = -eps K_t x (26), K2 = -(k4_hat**2 / (k4_hat s + gamma)) R K_t x (27,
     erratum 1), K3 = -(1/2) k5_hat R K_t x (28). LQR: K1 = -K_t x (20), K2 = K3 = 0.
     None: u = 0. A non-finite u is never returned: u = 0 and finite = False.
     ``c_bar`` finite: the boundary-layer variant (:func:`boundary_layer`); inf: the paper's.
     """
+    terms, u = out
+    k4_hat, k5_hat = k_hat
     m = u.shape[0]
     for j in range(m):
         terms[TERM_K1, j] = terms[TERM_K2, j] = terms[TERM_K3, j] = u[j] = 0.0

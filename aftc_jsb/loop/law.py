@@ -67,6 +67,7 @@ from aftc_jsb.validate import nonnegative, positive
 __all__ = [
     "DEFAULT_BOUND",
     "AdaptiveLaw",
+    "AdaptiveSettings",
     "ConstantGamma",
     "ControlLaw",
     "ExpGamma",
@@ -291,7 +292,7 @@ class LqrLaw(_Flagged):
         self._check_x(x)
         seg = self._schedule.locate(t)
         xi = self._xi_now(x, advance=True)
-        _, ok = control_terms(LAW_LQR, seg.M, xi, 1.0, 0.0, 0.0, 1.0, self._terms, out)
+        _, ok = control_terms(LAW_LQR, seg.M, xi, 1.0, (0.0, 0.0), 1.0, (self._terms, out))
         if not ok:
             self._flag(divergence_message(0.0, 0.0, math.inf))
         return out
@@ -312,8 +313,44 @@ class LqrLaw(_Flagged):
         }
 
 
+@dataclass(frozen=True)
+class AdaptiveSettings:
+    """The adaptive law's parameters (checked by :class:`AdaptiveLaw`).
+
+    Attributes
+    ----------
+    eps : float
+        eps of (26), > 0.
+    k4_hat0, k5_hat0 : float
+        The estimates' starting values, >= 0 and not above ``bound``.
+    gamma : GammaSpec
+        gamma(t) of (27), (29)-(31): a positive number, a callable or a spec dict.
+    r4, r5 : float
+        The adaptation rates of (30), (31), > 0.
+    bound : float
+        The estimates' overflow bound (inf allowed).
+    guards : sequence of str
+        The guards of :data:`aftc_jsb.loop.equations.GUARDS` (none: the paper's law).
+    integral : sequence of str
+        The states of the integral action (docs/integral_action.md; none: the paper's law).
+    """
+
+    eps: float
+    k4_hat0: float
+    k5_hat0: float
+    gamma: GammaSpec
+    r4: float
+    r5: float
+    bound: float = DEFAULT_BOUND
+    guards: Sequence[str] = ()
+    integral: Sequence[str] = ()
+
+
 class AdaptiveLaw(_Flagged):
     """The paper's adaptive fault-tolerant law (23), (26)-(28), (30)-(31).
+
+    ``AdaptiveLaw(K_t, R, AdaptiveSettings(...), R_schedule=..., c_bar=...)``; the settings'
+    fields may be given as keywords instead (``AdaptiveLaw(K_t, R, eps=1.0, ...)``).
 
     u = K1 + K2 + K3 with, for s = ||R K_t x||, K1 = -eps K_t x (26),
     K2 = -(k4_hat**2 / (k4_hat s + gamma(t))) R K_t x (27, erratum 1),
@@ -334,29 +371,23 @@ class AdaptiveLaw(_Flagged):
         self,
         K_t: Any,
         R: Any,
-        eps: float,
-        k4_hat0: float,
-        k5_hat0: float,
-        gamma: GammaSpec,
-        r4: float,
-        r5: float,
+        settings: AdaptiveSettings | None = None,
         R_schedule: Sequence[ScheduleEntry] | None = None,
-        bound: float = DEFAULT_BOUND,
-        guards: Sequence[str] = (),
         c_bar: Sequence[float] | None = None,
-        integral: Sequence[str] = (),
+        **parameters: Any,
     ) -> None:
-        self.eps = positive("eps", eps)
-        self.k4_hat0 = nonnegative("k4_hat0", k4_hat0)
-        self.k5_hat0 = nonnegative("k5_hat0", k5_hat0)
-        self.r4 = positive("r4", r4)
-        self.r5 = positive("r5", r5)
-        self.bound = _bound(bound, self.k4_hat0, self.k5_hat0)
-        self.gamma: GammaFn = gamma_from_spec(gamma)
+        cfg = _adaptive_settings(settings, parameters)
+        self.eps = positive("eps", cfg.eps)
+        self.k4_hat0 = nonnegative("k4_hat0", cfg.k4_hat0)
+        self.k5_hat0 = nonnegative("k5_hat0", cfg.k5_hat0)
+        self.r4 = positive("r4", cfg.r4)
+        self.r5 = positive("r5", cfg.r5)
+        self.bound = _bound(cfg.bound, self.k4_hat0, self.k5_hat0)
+        self.gamma: GammaFn = gamma_from_spec(cfg.gamma)
         self._gamma_const = self.gamma.value if isinstance(self.gamma, ConstantGamma) else None
         self._schedule = Schedule(K_t, R, R_schedule, need_R=True)
-        self._init_integral(integral)
-        self.guards, self._guard_bits, self.c_bar = _guards(guards, c_bar, self._schedule)
+        self._init_integral(cfg.integral)
+        self.guards, self._guard_bits, self.c_bar = _guards(cfg.guards, c_bar, self._schedule)
         self._terms = np.zeros((3, self.m))
         self._views = tuple(_read_only_view(self._terms[i]) for i in (TERM_K1, TERM_K2, TERM_K3))
         self.reset()
@@ -368,6 +399,7 @@ class AdaptiveLaw(_Flagged):
         projection guard is on); z = 0; first segment; flags and diagnostics cleared."""
         self._k4, self._k5 = self.k4_hat0, self.k5_hat0
         if self._guard_bits & GUARD_PROJECTION:
+            assert self.c_bar is not None  # _guards requires c_bar with the projection guard
             g0 = float(self.gamma(0.0))
             self._k4, self._k5 = project_estimates(
                 self._k4, self._k5, g0, self.c_bar[0], self.r4, self.r5
@@ -441,8 +473,9 @@ class AdaptiveLaw(_Flagged):
         g = self._gamma_at(t)
         layer = self._c_bar_now() if self._guard_bits & GUARD_BOUNDARY_LAYER else math.inf
         xi = self._xi_now(x, advance=True)
+        k_hat = (self._k4, self._k5)
         s, ok = control_terms(
-            LAW_ADAPTIVE, seg.M, xi, self.eps, self._k4, self._k5, g, self._terms, out, layer
+            LAW_ADAPTIVE, seg.M, xi, self.eps, k_hat, g, (self._terms, out), layer
         )
         self._s = s
         if not ok:
@@ -506,6 +539,20 @@ class AdaptiveLaw(_Flagged):
         }
 
 
+def _adaptive_settings(
+    settings: AdaptiveSettings | None, parameters: dict[str, Any]
+) -> AdaptiveSettings:
+    """``settings``, or the settings from the keywords ``parameters`` (not both)."""
+    if settings is not None and parameters:
+        raise AftcError(f"give AdaptiveSettings or keywords, not both ({', '.join(parameters)})")
+    if settings is not None:
+        return settings
+    try:
+        return AdaptiveSettings(**parameters)
+    except TypeError as exc:  # a missing or unknown parameter
+        raise AftcError(f"AdaptiveLaw: {exc}") from None
+
+
 def _guards(
     guards: Sequence[str], c_bar: Sequence[float] | None, schedule: Schedule
 ) -> tuple[tuple[str, ...], int, tuple[float, ...] | None]:
@@ -545,12 +592,14 @@ def _integral_states(integral: Sequence[str], width: int) -> tuple[str, ...]:
 
 def _bound(bound: Any, *starts: float) -> float:
     """The overflow bound: > 0 (inf allowed) and not below a starting estimate."""
-    if isinstance(bound, bool) or not isinstance(bound, numbers.Real) or not bound > 0:
+    real = isinstance(bound, numbers.Real) and not isinstance(bound, bool)
+    value = float(bound) if real else math.nan  # nan: refused below, as a nan bound is
+    if not value > 0:
         raise AftcError(f"bound must be > 0 (inf allowed), got {bound!r}")
     for name, k0 in zip(("k4_hat0", "k5_hat0"), starts, strict=True):
-        if k0 > bound:
-            raise AftcError(f"{name} = {k0} exceeds bound = {float(bound)}")
-    return float(bound)
+        if k0 > value:
+            raise AftcError(f"{name} = {k0} exceeds bound = {value}")
+    return value
 
 
 def _read_only_view(a: np.ndarray) -> np.ndarray:

@@ -1,71 +1,41 @@
-"""A run's outputs: the preallocated per-frame log, its DataFrame, and the files of a run
-(``log.parquet``, ``summary.json``, Figures 1-3), written atomically."""
+"""A run's outputs: the preallocated per-frame log, its DataFrame and the :class:`RunResult`
+(the files of a run are written by :mod:`aftc_jsb.analysis.run_files`)."""
 
 from __future__ import annotations
 
-import contextlib
 import math
-from collections.abc import Callable, Iterator, Mapping
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from aftc_jsb.analysis.approach_figure import approach_figure, save_approach_figure
-from aftc_jsb.analysis.figures import (
-    figure_estimates,
-    figure_inputs,
-    figure_states,
-    scenario_events,
-)
-from aftc_jsb.analysis.metrics import run_summary
-from aftc_jsb.analysis.run_acmi import ACMI_FILE, decimation_for, write_run_acmi
-from aftc_jsb.atomic import replace_as_set, write_atomic, write_json_atomic
-from aftc_jsb.carrier.approach import deck_geometry
 from aftc_jsb.carrier.ship import CS_NAMES
-from aftc_jsb.errors import OutputError
-from aftc_jsb.interrupts import deferred_signals
 from aftc_jsb.loop.layout import (
-    FT_RHO,
-    FT_SIGMA,
-    FT_UD,
-    LOG_DIST,
-    LOG_EST,
-    LOG_K4,
-    LOG_K5,
-    LOG_NORM,
-    LOG_POS,
+    FT_EQ17,
     LOG_ROWS,
-    LOG_SAT,
-    LOG_SATURATED,
-    LOG_U,
-    LOG_UCMD,
-    LOG_X,
     N_WORK,
     PLANT_LINEAR,
     PLANT_SIX,
+    log_view,
 )
 from aftc_jsb.plant.coords import N_STATES, STATE_NAMES
 from aftc_jsb.scenario.parse import Scenario
-from aftc_jsb.sysid.streams import package_versions
 
 PLANTS = ("6dof", "linear")
 TRAJECTORY_COLUMNS = ("lat_deg", "lon_deg", "h_sl_ft", "phi_deg", "theta_deg", "psi_deg")
 PLANT_INDEX = {"6dof": PLANT_SIX, "linear": PLANT_LINEAR}
 _ESTIMATES = (
-    ("k4_hat", LOG_K4),
-    ("k5_hat", LOG_K5),
-    ("norm_RKx", LOG_NORM),
-    ("est_frozen", LOG_SATURATED),  # 1: saturated or rate-limited (the anti-windup guard's flag)
+    ("k4_hat", "k4_hat"),
+    ("k5_hat", "k5_hat"),
+    ("norm_RKx", "norm_RKx"),
+    ("est_frozen", "saturated"),  # 1: saturated or rate-limited (the anti-windup guard's flag)
 )
-_FAULT_ROWS = (("rho", FT_RHO), ("sigma", FT_SIGMA), ("u_d", FT_UD))
 
 
 class RunLog:
-    """Preallocated per-frame arrays for both plants (layout LOG_*); a DataFrame only after
-    the loop."""
+    """Preallocated per-frame arrays for both plants (``LL``: rows LOG_*, read by field
+    through :func:`aftc_jsb.loop.layout.log_view`); a DataFrame only after the loop."""
 
     def __init__(
         self,
@@ -88,24 +58,25 @@ class RunLog:
         (``plants``: name -> log slot; default both slots as ``6dof`` and ``linear``)."""
         cols: dict[str, Any] = {"t": self.t[:count]}
         for plant, p in (plants or PLANT_INDEX).items():
-            L = self.LL[p, :count]
+            L = log_view(self.LL)[p, :count]
+            x = L["x"]
             for i, s in enumerate(STATE_NAMES):
-                cols[f"{plant}.x_{s}"] = L[:, LOG_X, i]
+                cols[f"{plant}.x_{s}"] = x[:, i]
             for r, s in enumerate(self.integral):  # z = int x_s dt (m s for dh)
-                cols[f"{plant}.z_int_{s}"] = L[:, LOG_X, N_STATES + r]
+                cols[f"{plant}.z_int_{s}"] = x[:, N_STATES + r]
             for j, s in enumerate(self.input_names):
-                cols[f"{plant}.ucmd_{s}"] = L[:, LOG_UCMD, j]
-                cols[f"{plant}.u_{s}"] = L[:, LOG_U, j]
-                cols[f"{plant}.dist_{s}"] = L[:, LOG_DIST, j]
-            for name, row in _ESTIMATES:
-                cols[f"{plant}.{name}"] = L[:, LOG_EST, row]
+                cols[f"{plant}.ucmd_{s}"] = L["u_cmd"][:, j]
+                cols[f"{plant}.u_{s}"] = L["u"][:, j]
+                cols[f"{plant}.dist_{s}"] = L["dist"][:, j]
+            for name, field in _ESTIMATES:
+                cols[f"{plant}.{name}"] = L[field]
             if p == PLANT_SIX:
                 for j, s in enumerate(self.input_names):
-                    cols[f"6dof.pos_{s}"] = L[:, LOG_POS, j]
+                    cols[f"6dof.pos_{s}"] = L["pos"][:, j]
             for j, s in enumerate(self.input_names):
-                cols[f"{plant}.sat_{s}"] = L[:, LOG_SAT, j] > 0.5  # NaN (no limits): False
+                cols[f"{plant}.sat_{s}"] = L["sat"][:, j] > 0.5  # NaN (no limits): False
         for j, s in enumerate(self.input_names):
-            for name, row in _FAULT_ROWS:
+            for row, name in enumerate(FT_EQ17):
                 cols[f"fault.{name}_{s}"] = self.fault_table[row, :count, j]
         if self.carrier is not None:
             for i, name in enumerate(CS_NAMES):
@@ -124,14 +95,15 @@ class RunLog:
         ``lo``, ``hi``: (frames, m) limits as deviations from trim.
         """
         m = self.m
+        six, linear = (log_view(self.LL)[p] for p in (PLANT_SIX, PLANT_LINEAR))
         with np.errstate(invalid="ignore"):
-            uc = self.LL[PLANT_LINEAR, :, LOG_U, :m]
+            uc = linear["u"][:, :m]
             sat = (uc < lo) | (uc > hi)
-            self.LL[PLANT_LINEAR, :, LOG_SAT, :m] = np.where(np.isnan(uc), np.nan, sat)
-            applied = self.LL[PLANT_SIX, :, LOG_POS, :m] * position_scale - position_trim
+            linear["sat"][:, :m] = np.where(np.isnan(uc), np.nan, sat)
+            applied = six["pos"][:, :m] * position_scale - position_trim
             tol = 1e-6
             sat = (applied <= lo + tol) | (applied >= hi - tol)
-            self.LL[PLANT_SIX, :, LOG_SAT, :m] = np.where(np.isnan(applied), np.nan, sat)
+            six["sat"][:, :m] = np.where(np.isnan(applied), np.nan, sat)
 
 
 @dataclass
@@ -152,225 +124,6 @@ def fault_onset(scenario: Scenario) -> float | None:
     """The first fault onset (the 'before/after the fault' split of the summary)."""
     onsets = scenario.faults.onsets()
     return onsets[0] if onsets else None
-
-
-def run_summary_dict(
-    result: RunResult, saved: SavedRun | None = None, pending: bool = False
-) -> dict[str, Any]:
-    """summary.json's content: scenario, run info, per-plant metrics, versions, and (from
-    :func:`save_run`) ``outputs``: the products written and those that failed, with causes
-    (``pending``: the products are still to be written)."""
-    sc = result.scenario
-    dt = float(result.info["dt"])
-    summary = {
-        "scenario": sc.to_dict(),
-        "info": result.info,
-        "plants": run_summary(
-            result.log, result.plants, sc.input_names, fault_onset(sc), result.terminations, dt
-        ),
-        **({"landing": result.landing} if result.landing is not None else {}),
-        **(
-            {"landing_linear_reference": result.landing_linear}
-            if result.landing_linear is not None
-            else {}
-        ),
-        "versions": package_versions(),
-    }
-    if saved is not None and (pending or saved.failures):
-        summary["outputs"] = {
-            "complete": False,
-            "written": sorted(p.name for p in saved.paths.values()) or list(FLOWN_FILES),
-            "failed": dict(saved.failures),
-            **({"note": "written before the figures; replaced when they are"} if pending else {}),
-        }
-    return json_safe(summary)
-
-
-RUN_FILES = (
-    "log.parquet",
-    "summary.json",
-    "fig1_estimates.png",
-    "fig2_states.png",
-    "fig3_inputs.png",
-    "fig4_approach.png",  # with a ship
-    "flight.acmi",  # with the trajectory logged (run --acmi)
-)
-FLOWN_FILES = RUN_FILES[:2]  # what a flown run always has: its log and its summary
-
-
-@dataclass
-class SavedRun(Mapping[str, Path]):
-    """What :func:`save_run` wrote: the paths by key (``log``, ``summary``, ``fig1`` ...) and
-    the optional products that could not be written, with their causes.
-
-    It reads as the mapping of written paths (``saved["summary"]``).
-    """
-
-    paths: dict[str, Path]
-    failures: dict[str, str] = field(default_factory=dict)
-    interrupted: bool = False  # an interrupt stopped the optional products
-
-    def __getitem__(self, key: str) -> Path:
-        return self.paths[key]
-
-    def __iter__(self) -> Iterator[str]:
-        return iter(self.paths)
-
-    def __len__(self) -> int:
-        return len(self.paths)
-
-    @property
-    def complete(self) -> bool:
-        """Every product of the run was written."""
-        return not self.failures
-
-    def failure_lines(self) -> list[str]:
-        """One line per product that was not written (for stderr)."""
-        return [f"{name} not written: {cause}" for name, cause in self.failures.items()]
-
-
-def save_run(result: RunResult, out: str | Path) -> SavedRun:
-    """Write a run's files into ``out`` as one set: ``log.parquet`` and ``summary.json``
-    first, then the optional products (Figures 1-4, the ACMI recording).
-
-    The files are written into a staging folder and replace the previous run's together
-    (:func:`aftc_jsb.atomic.replace_as_set`). The log and the summary are written with
-    SIGINT/SIGTERM held back, so what was flown is never lost to an interrupt. A product that
-    fails (or an interrupt while the products are written) does not discard them: its cause
-    is recorded in ``summary.json`` (``outputs.failed``) and in the returned
-    :class:`SavedRun`; the set is committed, and the interrupt is raised after it. Only a
-    failure to write the log or the summary themselves (a full disk) keeps the previous set,
-    with an :class:`OutputError` naming the path.
-
-    Parameters
-    ----------
-    result : RunResult
-        The flown run.
-    out : str or Path
-        The run's folder (created if needed).
-
-    Returns
-    -------
-    SavedRun
-        The written paths by key, and the products that failed.
-
-    Raises
-    ------
-    OutputError
-        The log or the summary could not be written; ``out`` is as it was.
-    KeyboardInterrupt
-        An interrupt arrived while writing; the set was committed first.
-    """
-    out = Path(out)
-    stop: BaseException | None = None
-    with replace_as_set(out, retire=RUN_FILES) as stage:
-        saved, products = SavedRun({}), []
-        try:
-            with deferred_signals():
-                saved.paths.update(_write_flown(result, stage, out))
-                products = _planned_products(result, stage, saved)
-            _write_products(products, saved)
-        except KeyboardInterrupt as exc:  # the log and the summary are written: keep them
-            stop, saved.interrupted = exc, True
-            for _, name, _ in products:
-                if name not in saved.failures and stage / name not in saved.paths.values():
-                    saved.failures[name] = "interrupted before it was written"
-        with deferred_signals(), contextlib.suppress(OSError):  # else the first one stays
-            write_json_atomic(stage / "summary.json", run_summary_dict(result, saved))
-    saved.paths = {key: out / path.name for key, path in saved.paths.items()}
-    if stop is not None:
-        raise stop
-    return saved
-
-
-def _write_flown(result: RunResult, stage: Path, out: Path) -> dict[str, Path]:
-    """The log and the summary, into ``stage``; a write failure as one line naming the file
-    in ``out``."""
-    writers: tuple[tuple[str, str, Callable[[Path], Path]], ...] = (
-        ("log", "log.parquet", lambda path: write_atomic(
-            path, lambda tmp: result.log.to_parquet(tmp, index=False))),
-        ("summary", "summary.json", lambda path: write_json_atomic(
-            path, run_summary_dict(result, SavedRun({}, {}), pending=True))),
-    )  # fmt: skip
-    paths = {}
-    for key, name, write in writers:
-        try:
-            paths[key] = write(stage / name)
-        except OSError as exc:
-            cause = exc.strerror or type(exc).__name__
-            raise OutputError(
-                f"cannot write {out / name}: {cause} (the previous outputs in {out} are kept)"
-            ) from None
-    return paths
-
-
-def _planned_products(result: RunResult, stage: Path, saved: SavedRun) -> list[Product]:
-    """:func:`_products`, or none (the cause recorded) if even that fails."""
-    try:
-        return _products(result, stage)
-    except Exception as exc:  # recorded; the flown run is kept
-        saved.failures["figures"] = _one_line(exc)
-        return []
-
-
-def _write_products(products: list[Product], saved: SavedRun) -> None:
-    """Each optional product in turn: one that fails is recorded (``Type: message``) and the
-    next one tried. An interrupt is not caught (:func:`save_run` keeps what is written)."""
-    for key, name, make in products:
-        try:
-            saved.paths[key] = make()
-        except Exception as exc:  # recorded; the flown run is kept
-            saved.failures[name] = _one_line(exc)
-
-
-def _one_line(exc: BaseException) -> str:
-    """An exception as ``Type: message`` on one line."""
-    message = " ".join(str(exc).split())
-    return f"{type(exc).__name__}: {message}" if message else type(exc).__name__
-
-
-Product = tuple[str, str, Callable[[], Path]]
-
-
-def _products(result: RunResult, out: Path) -> list[Product]:
-    """The optional products of a run: (key, file name, writer), in writing order."""
-    sc, log = result.scenario, result.log
-    events = scenario_events(sc)  # (t, label): fault onsets and ends, R switches
-    units = dict(zip(sc.input_names, _input_units(sc), strict=True))
-    plants, title, stops = result.plants, sc.name, result.terminations
-    limits = result.info.get("input_limits")
-    products: list[Product] = [
-        ("fig1", "fig1_estimates.png", lambda: figure_estimates(
-            log, plants, events, title, out / "fig1_estimates.png", stops=stops)),
-        ("fig2", "fig2_states.png", lambda: figure_states(
-            log, plants, events, title, out / "fig2_states.png", stops=stops)),
-        ("fig3", "fig3_inputs.png", lambda: figure_inputs(
-            log, plants, sc.input_names, units, events, title, out / "fig3_inputs.png",
-            stops=stops, limits=limits)),
-    ]  # fmt: skip
-    if result.approach is not None:
-        products.append(("fig4", "fig4_approach.png", lambda: _approach(result, out)))
-    if "6dof.lat_deg" in log and np.isfinite(log["6dof.lat_deg"]).sum() >= 2:
-        every = decimation_for(1.0 / float(result.info["dt"]))
-        products.append(
-            ("acmi", ACMI_FILE, lambda: write_run_acmi(result, out / ACMI_FILE, every=every))
-        )
-    return products
-
-
-def _approach(result: RunResult, out: Path) -> Path:
-    """Figure 4: the final approach to the deck."""
-    sc = result.scenario
-    landing, track = result.approach
-    fig = approach_figure(track, deck_geometry(sc.ship), landing, sc.ship.glide_slope_deg,
-                          title=sc.name)  # fmt: skip
-    return save_approach_figure(fig, out / "fig4_approach.png")
-
-
-def _input_units(sc: Scenario) -> list[str]:
-    from aftc_jsb.plant.sim import load_profile
-
-    return [ch.unit for ch in load_profile(sc.aircraft).inputs]
 
 
 def json_safe(obj: Any) -> Any:

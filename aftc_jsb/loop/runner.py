@@ -9,38 +9,30 @@ logged; the run goes on while the other plant flies.
 
 from __future__ import annotations
 
-import signal
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import TypedDict, Unpack
 
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from aftc_jsb import interrupts
-from aftc_jsb.atomic import prepare_output_dir
 from aftc_jsb.carrier.approach import landing_of, linear_landing_of
 from aftc_jsb.carrier.ship import glide_path_of
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
-from aftc_jsb.loop.bound import gain_bound, gain_bound_actuators, loop_model
+from aftc_jsb.loop.assemble import LoopSpec, build_loop
+from aftc_jsb.loop.bound import gain_bound, gain_bound_actuators, lagged_delayed_loop, loop_model
 from aftc_jsb.loop.budget import check_run_budget
 from aftc_jsb.loop.closed_loop import ClosedLoop
 from aftc_jsb.loop.continuous import ATOL, RTOL, ContinuousPlant
 from aftc_jsb.loop.continuous import METHOD as CONTINUOUS_METHOD
-from aftc_jsb.loop.law import AdaptiveLaw, ControlLaw, LqrLaw, NoControl
+from aftc_jsb.loop.law import AdaptiveLaw, AdaptiveSettings, ControlLaw, LqrLaw, NoControl
 from aftc_jsb.loop.layout import PLANT_LINEAR
-from aftc_jsb.loop.outputs import (
-    PLANTS,
-    RUN_FILES,
-    RunLog,
-    RunResult,
-    SavedRun,
-    fault_onset,
-    save_run,
-)
+from aftc_jsb.loop.outputs import PLANTS, RunLog, RunResult, fault_onset
 from aftc_jsb.loop.rungs import CONTINUOUS, SAMPLED, check_rate, same_rate
 from aftc_jsb.loop.schedule import Schedule
+from aftc_jsb.loop.ship import ShipInLoop
 from aftc_jsb.loop.tables import jsbsim_fault_overrides, law_tables
 from aftc_jsb.loop.user_law import make_user_laws
 from aftc_jsb.plant.actuators import read_actuators
@@ -55,6 +47,8 @@ from aftc_jsb.validate import matrix
 __all__ = [
     "PLANTS",
     "LawInputs",
+    "RunOptions",
+    "RunOverrides",
     "RunResult",
     "check_bundle_matches",
     "fault_onset",
@@ -62,11 +56,60 @@ __all__ = [
     "prepare_loop",
     "resolve_gains",
     "run",
-    "run_and_save",
-    "save_run",
 ]
 
 LawFactory = Callable[["Scenario", "LawInputs | None", int], ControlLaw]
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How :func:`run` (and :func:`prepare_loop`) flies a scenario; every field defaults to
+    what a bare ``run(scenario)`` does.
+
+    Attributes
+    ----------
+    plant : str
+        ``6dof``, ``linear``, ``both`` (side by side) or ``continuous`` (the linear model in
+        continuous time, the paper's setting).
+    linear_model : str or None
+        The bundle's linear model to use (None: the scenario's ``linear_model``).
+    envelope : Envelope or None
+        Where the 6-DOF stops (None: :func:`default_envelope`).
+    law : LawFactory or None
+        Your own control law instead of the scenario's (see :func:`run`).
+    rate_hz : float or None
+        The frame rate (None: the scenario's ``rate_hz``, else the bundle's).
+    rung : str
+        What the linear plant includes (:mod:`aftc_jsb.loop.rungs`).
+    track : bool
+        Log the 6-DOF's geodetic position and attitude as well (for a Tacview ACMI file).
+    """
+
+    plant: str = "both"
+    linear_model: str | None = None
+    envelope: Envelope | None = None
+    law: LawFactory | None = None
+    rate_hz: float | None = None
+    rung: str = SAMPLED
+    track: bool = False
+
+
+class RunOverrides(TypedDict, total=False):
+    """:class:`RunOptions`' fields as keywords of :func:`run` and :func:`prepare_loop`."""
+
+    plant: str
+    linear_model: str | None
+    envelope: Envelope | None
+    law: LawFactory | None
+    rate_hz: float | None
+    rung: str
+    track: bool
+
+
+def run_options(options: RunOptions | None, overrides: RunOverrides) -> RunOptions:
+    """``options`` (default: :class:`RunOptions`'s defaults) with the keywords in
+    ``overrides`` put in; a keyword that is no field of RunOptions is a TypeError."""
+    return replace(options or RunOptions(), **overrides)
 
 
 @dataclass
@@ -95,10 +138,11 @@ def resolve_gains(scenario: Scenario, bundle: ModelBundle) -> LawInputs:
     Q, R, integral = law.gain_weight(), np.array(law.R), law.integral
     path = bundle.gain_path(Q, R, integral)
     K = _checked_gain(bundle.gain(Q, R, integral).K, path, m, integral)
-    used, schedule = [str(path)], []
+    used = [str(path)]
+    schedule: list[tuple[float, np.ndarray, np.ndarray]] = []
     first = K
-    for t_s, R_sw in law.R_switches:
-        R_sw = np.array(R_sw)
+    for t_s, R_values in law.R_switches:
+        R_sw = np.array(R_values)
         if law.relearn_on_switch:
             path = bundle.gain_path(Q, R_sw, integral)
             K = _checked_gain(bundle.gain(Q, R_sw, integral).K, path, m, integral)
@@ -152,12 +196,13 @@ def guard_bounds(
     segments += [(f"from t = {ts:g} s", R, K) for ts, R, K in gains.schedule]
     m = len(scenario.input_names)
     A, B = loop_model(model.a, model.b, gains.integral)
+    lagged = lagged_delayed_loop(A, B, lags, rate_hz) if lags is not None else None
     out = []
     for where, R, K in segments:
-        if lags is None:
+        if lagged is None:
             b = gain_bound(A, B, K, R, np.ones(m), law.eps, rate_hz, where)
         else:
-            b = gain_bound_actuators(A, B, K, R, np.ones(m), law.eps, rate_hz, lags, where)
+            b = gain_bound_actuators(lagged, K, R, np.ones(m), law.eps, where)
         if b.c_max <= 0.0:
             raise AftcError(
                 f"scenario {scenario.name}: law.guards: no stabilising gain multiplier exists "
@@ -176,41 +221,37 @@ def make_law(scenario: Scenario, gains: LawInputs | None, m: int) -> ControlLaw:
         return NoControl(m)
     if law.kind == "lqr":
         return LqrLaw(gains.K_t, gains.R, R_schedule=gains.schedule, integral=gains.integral)
-    return AdaptiveLaw(
-        gains.K_t,
-        gains.R,
+    settings = AdaptiveSettings(
         eps=law.eps,
         k4_hat0=law.k4_hat0,
         k5_hat0=law.k5_hat0,
         gamma=law.gamma_function(),
         r4=law.r4,
         r5=law.r5,
-        R_schedule=gains.schedule,
         bound=law.bound,
         guards=law.guards,
-        c_bar=gains.c_bar,
         integral=gains.integral,
     )
+    return AdaptiveLaw(gains.K_t, gains.R, settings, R_schedule=gains.schedule, c_bar=gains.c_bar)
 
 
 def prepare_loop(
     scenario: Scenario,
-    plant: str = "both",
+    *,
     bundle: ModelBundle | None = None,
-    linear_model: str | None = None,
-    envelope: Envelope | None = None,
-    law: LawFactory | None = None,
-    rate_hz: float | None = None,
-    rung: str = SAMPLED,
-    track: bool = False,
+    options: RunOptions | None = None,
+    **overrides: Unpack[RunOverrides],
 ) -> ClosedLoop:
     """Everything checked and set up for ``ClosedLoop.run()``, nothing flown yet (the
-    benchmarks time ``run()`` alone). Arguments as :func:`run`."""
+    benchmarks time ``run()`` alone). Arguments as :func:`run`; ``plant`` is one of
+    ``6dof``, ``linear``, ``both``."""
+    opts = run_options(options, overrides)
+    plant, law, track = opts.plant, opts.law, opts.track
     plants = {"both": PLANTS, "6dof": ("6dof",), "linear": ("linear",)}.get(plant)
     if plants is None:
         raise AftcError(f"plant must be 6dof, linear, both or continuous, not {plant!r}")
-    bundle, model, gains = _resolved_inputs(scenario, bundle, linear_model)
-    rate = rate_hz if rate_hz is not None else scenario_rate(scenario, bundle)
+    bundle, model, gains = _resolved_inputs(scenario, bundle, opts.linear_model)
+    rate = opts.rate_hz if opts.rate_hz is not None else scenario_rate(scenario, bundle)
     rate = check_rate(rate) if rate is not None else 1.0 / bundle.trim_point.dt
     check_run_budget(scenario, 1.0 / rate, "6dof" in plants, track)  # before trim and JSBSim
     if gains is not None:
@@ -219,14 +260,17 @@ def prepare_loop(
     m = len(scenario.input_names)
     laws = make_user_laws(law, scenario, gains, plants, m) if law is not None else None
     external = (lambda: laws) if laws is not None else None
-    envelope = envelope or default_envelope(scenario)
-    loop = ClosedLoop(
-        scenario, bundle.trim_point, model, schedule, plants, envelope, external,
-        rate_hz=rate, linear_rung=rung, c_bar=gains.c_bar if gains else None, track=track,
+    envelope = opts.envelope or default_envelope(scenario)
+    loop = build_loop(
+        LoopSpec(
+            scenario, bundle.trim_point, model, schedule, plants, envelope, external,
+            rate_hz=rate, linear_rung=opts.rung, c_bar=gains.c_bar if gains else None,
+            track=track,
+        )
     )  # fmt: skip
     loop.info = {
         **_common_info(scenario, bundle, model, gains, loop.dt),
-        "linear_rung": rung,
+        "linear_rung": opts.rung,
         "fault_injection": loop.injection_note(),
         "law": "external (Python)" if law else scenario.law.kind,
         "input_limits": _input_limits(scenario.input_names, loop.limits),
@@ -362,17 +406,18 @@ def _path_words(gamma: float | None, speed: float) -> str:
 
 def run(
     scenario: Scenario,
-    plant: str = "both",
+    *,
     bundle: ModelBundle | None = None,
-    linear_model: str | None = None,
-    envelope: Envelope | None = None,
-    law: LawFactory | None = None,
-    rate_hz: float | None = None,
-    rung: str = SAMPLED,
-    track: bool = False,
+    options: RunOptions | None = None,
+    **overrides: Unpack[RunOverrides],
 ) -> RunResult:
     """Run ``scenario`` on the 6-DOF, the linear reference, or both side by side; or
     ``plant="continuous"``: the linear model in continuous time (the paper's setting).
+
+    ``bundle``: the models (default: the scenario's ``models_dir``). How it is flown is a
+    :class:`RunOptions` (``options``), its fields also given as keywords, which override
+    ``options``' own: ``run(scenario, plant="linear", rate_hz=240.0)`` is
+    ``run(scenario, options=RunOptions(plant="linear", rate_hz=240.0))``.
 
     With a ship (the scenario's ``[ship]``) the 6-DOF flies to the deck and the result
     carries the landing (outcome and metrics). ``track``: log the 6-DOF's geodetic position
@@ -398,31 +443,35 @@ def run(
     ``wall-clock limit ... s reached at t = ... s``; a Python law that hangs inside ``compute``
     is ended by SIGALRM when the run is in the main thread. The continuous rung ignores it.
     """
-    if plant == CONTINUOUS:
-        if law is not None:
+    opts = run_options(options, overrides)
+    if opts.plant == CONTINUOUS:
+        if opts.law is not None:
             raise AftcError("the continuous rung runs the scenario's own law only")
-        return run_continuous(scenario, bundle, linear_model, rate_hz)
+        return run_continuous(scenario, bundle, opts.linear_model, opts.rate_hz)
     with threadpool_limits(1, user_api="blas"):  # an idle OpenBLAS thread spins on a core
-        loop = prepare_loop(
-            scenario, plant, bundle, linear_model, envelope, law, rate_hz, rung, track
-        )
+        loop = prepare_loop(scenario, bundle=bundle, options=opts)
         count = loop.run()
     info = {**loop.info, "frames": count}
     result = RunResult(scenario, loop.log.frame(count), loop.terminations, loop.plants, info)
     if loop.ship is not None:
-        landing = landing_of(
-            scenario.ship, scenario.aircraft, result.log, loop.six.coords.alpha0_deg,
-            loop.terminations["6dof"],
-        )  # fmt: skip
-        if landing is not None:
-            result.landing, result.approach = landing[0].to_dict(), landing
-        linear = linear_landing_of(
-            scenario.ship, scenario.aircraft, result.log, loop.ship.SH, loop.six.coords,
-            loop.six.point_gamma_deg,
-        )  # fmt: skip
-        if linear is not None:
-            result.landing_linear = linear.to_dict()
+        _add_landings(result, loop, loop.ship)
     return result
+
+
+def _add_landings(result: RunResult, loop: ClosedLoop, in_loop: ShipInLoop) -> None:
+    """The 6-DOF's landing (and its approach track) and the linear reference's, classified."""
+    scenario, six, ship = result.scenario, loop.six, result.scenario.ship
+    assert six is not None and ship is not None  # build_loop: a ship only with [ship] + 6-DOF
+    landing = landing_of(
+        ship, scenario.aircraft, result.log, six.coords.alpha0_deg, loop.terminations["6dof"]
+    )
+    if landing is not None:
+        result.landing, result.approach = landing[0].to_dict(), landing
+    linear = linear_landing_of(
+        ship, scenario.aircraft, result.log, in_loop.SH, six.coords, six.point_gamma_deg
+    )
+    if linear is not None:
+        result.landing_linear = linear.to_dict()
 
 
 def run_continuous(
@@ -478,42 +527,3 @@ def integration_boundaries(scenario: Scenario, overrides: list) -> list[float]:
         if o.end_s is not None:
             times.add(o.end_s)
     return sorted(times)
-
-
-def run_and_save(
-    scenario: Scenario,
-    out: str | Path,
-    plant: str = "both",
-    bundle: ModelBundle | None = None,
-    law: LawFactory | None = None,
-    rate_hz: float | None = None,
-    rung: str = SAMPLED,
-    acmi: bool = False,
-) -> tuple[RunResult, SavedRun]:
-    """Check ``out``, run, write the outputs; a run that stops early still writes everything.
-
-    An interrupted run (Ctrl-C, or SIGTERM under
-    :func:`aftc_jsb.interrupts.signals_as_interrupts`) stops at a frame boundary, writes its
-    outputs with termination ``interrupted by SIG... at t = ...`` and then raises
-    :class:`~aftc_jsb.interrupts.Interrupted`."""
-    check_acmi(plant, acmi)
-    prepare_output_dir(out, files=RUN_FILES)
-    mark = interrupts.received_count()
-    result = run(
-        scenario, plant=plant, bundle=bundle, law=law, rate_hz=rate_hz, rung=rung, track=acmi
-    )
-    stopped = [p for p, t in result.terminations.items() if t.startswith("interrupted")]
-    signum = interrupts.received_since(mark)
-    if stopped and signum is not None:
-        name = interrupts.signal_name(signum)
-        for p in stopped:
-            result.terminations[p] = result.terminations[p].replace(
-                "interrupted", f"interrupted by {name}", 1
-            )
-        result.info["interrupted_by"] = name
-    paths = save_run(result, out)
-    if stopped:
-        raise interrupts.Interrupted(
-            signal.SIGINT if signum is None else signum, note=f"outputs written to {out}"
-        )
-    return result, paths

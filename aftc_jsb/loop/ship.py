@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -43,10 +44,13 @@ from aftc_jsb.carrier.ship import (
     pack_ship,
 )
 from aftc_jsb.errors import AftcError
-from aftc_jsb.loop.layout import IO_CMD, IO_DIST, IO_RAW, IO_WIDTH, IO_WIND
+from aftc_jsb.jit import register_with_numba
+from aftc_jsb.loop.layout import IO_WIND, Record, disturbance_slot
 from aftc_jsb.plant.coords import RAW_ALPHA, RAW_H, RAW_S, RAW_THETA, RAW_VT
 from aftc_jsb.plant.sim import Simulation
 from aftc_jsb.plant.trim import TrimPoint
+
+register_with_numba()  # numba sees the lower layers' lazily built functions (aftc_jsb.jit)
 
 WIND_PROPERTIES = ("atmosphere/wind-north-fps", "atmosphere/wind-east-fps",
                    "atmosphere/wind-down-fps")  # fmt: skip
@@ -65,6 +69,16 @@ SV_SIZE = SV_STATE + AW_STATE_SIZE
 # --- the per-frame table TB: the carrier log (CS_* columns), then the wake's noise -------
 TB_NOISE = CS_SIZE
 TB_SIZE = TB_NOISE + AW_NOISE_SIZE
+
+
+class ShipTables(NamedTuple):
+    """The ship's arrays as the frame takes them (a container of :func:`carrier_frame`)."""
+
+    SV: np.ndarray  # (SV_SIZE,): the ship, the wake's inputs, the wind, its filter states
+    TB: np.ndarray  # (frames, TB_SIZE): the carrier log, then the wake's noise
+
+
+NO_SHIP = ShipTables(np.zeros(SV_SIZE), np.zeros((1, TB_SIZE)))  # the frame's ship: none
 
 
 def hook_offset_ft(sim: Simulation) -> tuple[float, float]:
@@ -90,12 +104,13 @@ def hook_offset_ft(sim: Simulation) -> tuple[float, float]:
 
 
 @njit(cache=True, inline="always")
-def carrier_frame(k, t, dt, IO, SV, TB) -> bool:  # noqa: ANN001
+def carrier_frame(k: int, t: float, dt: float, io: Record, ship: ShipTables) -> bool:
     """Frame k with the ship: the hook and the deck into TB[k]; True if the hook is at the
     deck (the approach is decided); else, with the air wake on, the wake for the coming
-    step (JSBSim's NED wind, ft/s) into SV, TB[k] and IO[IO_DIST, IO_WIND:], where the
-    loop's property writes take it from. Called inside the frame kernel (FLAG_SHIP)."""
-    raw = IO[IO_RAW]
+    step (JSBSim's NED wind, ft/s) into SV, TB[k] and ``io.dist[IO_WIND:]`` (``io``: the
+    JSBSIM_IO record), where the loop's property writes take it from. Called inside the
+    frame kernel (FLAG_SHIP)."""
+    raw, SV, TB = io.raw, ship.SV, ship.TB
     SH, AP, wind = SV[SV_SH:SV_AP], SV[SV_AP:SV_WIND], SV[SV_WIND:SV_STATE]
     cs = TB[k]
     carrier_state(raw[RAW_S], raw[RAW_H], raw[RAW_THETA], t, SH, cs)
@@ -112,14 +127,15 @@ def carrier_frame(k, t, dt, IO, SV, TB) -> bool:  # noqa: ANN001
         wind[0], wind[1], wind[2] = n, e, d
     for i in range(3):
         cs[CS_WIND + i] = wind[i]
-        IO[IO_DIST, IO_WIND + i] = wind[i]
+        io.dist[IO_WIND + i] = wind[i]
     return False
 
 
 @njit(cache=True)
-def ship_frame(k, t, dt, IO, SV, TB) -> bool:  # noqa: ANN001
-    """:func:`carrier_frame` callable from Python (the Python-law path and tests)."""
-    return carrier_frame(k, t, dt, IO, SV, TB)
+def ship_frame(k: int, t: float, dt: float, IO: np.ndarray, ship: ShipTables) -> bool:
+    """:func:`carrier_frame` callable from Python (the Python-law path and tests); ``IO``:
+    the (1,) JSBSIM_IO array."""
+    return carrier_frame(k, t, dt, IO[0], ship)
 
 
 class ShipInLoop:
@@ -150,17 +166,19 @@ class ShipInLoop:
             self.state[:] = airwake_initial_state(aw, X0, vt, ship.wod_fps, seed)
             self.wind_set = [sim.prop(p, writable=True).set for p in WIND_PROPERTIES]
         self.start_range_ft = float(self.SH[SH_RAMP0_FT] + ship.touchdown_x_ft)  # CG astern, t = 0
+        self.tables = ShipTables(self.SV, self.TB)
 
     def frame(self, k: int, t: float, dt: float, IO: np.ndarray) -> bool:
         """Frame k outside the kernel (the Python-law path): True if the hook is at the deck;
         else the wake is in IO for the loop's writes (:meth:`wind_writes`)."""
-        return bool(ship_frame(k, t, dt, IO, self.SV, self.TB))
+        return bool(ship_frame(k, t, dt, IO, self.tables))
 
     def wind_writes(self) -> list[tuple[Callable[[float], None], float, int]]:
-        """(setter, base, index into the flattened IO[IO_CMD:IO_DIST + 1]) of the wind
+        """(setter, base, index into the written values: layout.write_values) of the wind
         properties, for the 6-DOF's per-frame writes (none without the air wake)."""
-        base = (IO_DIST - IO_CMD) * IO_WIDTH + IO_WIND
-        return [(setter, 0.0, base + i) for i, setter in enumerate(self.wind_set)]
+        return [
+            (setter, 0.0, disturbance_slot(IO_WIND + i)) for i, setter in enumerate(self.wind_set)
+        ]
 
     def info(self) -> dict[str, float]:
         """What the run's set-up derived from the ship (for summary.json)."""

@@ -7,16 +7,8 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from aftc_jsb.loop.layout import (
-    CI_CMD_SCALE,
-    CI_POS_SCALE,
-    CI_POS_TRIM,
-    CI_REF,
-    CI_ROWS,
-    IO_CMD,
-    IO_DIST,
-    IO_WIDTH,
-)
+from aftc_jsb.errors import AftcError
+from aftc_jsb.loop.layout import disturbance_slot, input_records
 from aftc_jsb.plant.coords import (
     STATE_PROPERTIES,
     PaperCoordinates,
@@ -59,10 +51,10 @@ class SixDofPlant:
         self.gust_frame = int(round(wind.gust_start_s / point.dt)) if wind.gust_kt > 0 else -1
 
     def _writes(self, scenario: Scenario) -> list[tuple[Callable[[float], None], float, int]]:
-        """(setter, base, index into the flattened IO[IO_CMD:IO_DIST + 1]) per written property."""
+        """(setter, base, index into the written values: layout.write_values) per property."""
         c, sim, profile = self.coords, self.sim, self.sim.profile
         writes = [
-            (sim.prop(p, writable=True).set, base, j)  # row IO_CMD comes first
+            (sim.prop(p, writable=True).set, base, j)  # the commands come first
             for j, (props, bases) in enumerate(
                 zip(c.command_properties, c.command_base, strict=True)
             )
@@ -71,9 +63,14 @@ class SixDofPlant:
         if profile.fault_layer and scenario.disturbance.active:
             for j, ch in enumerate(profile.inputs):
                 unit = "pct" if ch.unit == "%" else "deg"
+                if ch.fault_prefix is None:
+                    raise AftcError(
+                        f"aircraft {profile.name}: fault_layer is on but input {ch.name} has "
+                        "no fault_prefix"
+                    )
                 prefix = ch.fault_prefix.rsplit("/", 1)[0]
                 setter = sim.prop(f"{prefix}/disturbance-{unit}", writable=True).set
-                writes.append((setter, 0.0, (IO_DIST - IO_CMD) * IO_WIDTH + j))
+                writes.append((setter, 0.0, disturbance_slot(j)))
         return writes
 
     def _n_gear(self) -> int:
@@ -88,12 +85,13 @@ class SixDofPlant:
 
 
 def input_constants(coords: PaperCoordinates, ref: np.ndarray) -> np.ndarray:
-    """The per-input constants CI (CI_* rows) for the frame kernel."""
-    CI = np.zeros((CI_ROWS, coords.m))
-    CI[CI_CMD_SCALE] = coords.command_per_unit
-    CI[CI_POS_SCALE] = coords.position_per_unit
-    CI[CI_POS_TRIM] = coords.position_trim
-    CI[CI_REF] = ref
+    """The per-input constants (INPUT_CONSTANTS records) for the frame kernel; the actuator
+    fields are left for the caller."""
+    CI = input_records(coords.m)
+    CI["cmd_scale"] = coords.command_per_unit
+    CI["pos_scale"] = coords.position_per_unit
+    CI["pos_trim"] = coords.position_trim
+    CI["ref"] = ref
     return CI
 
 

@@ -3,24 +3,13 @@ eq. 17's rho, sigma, u_d, the matched F w(t), gamma(t), and the (R, K_t) segment
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 
 from aftc_jsb.loop.equations import LAW_ADAPTIVE, LAW_KINDS, LAW_NONE
-from aftc_jsb.loop.layout import (
-    FT_FW,
-    FT_HI,
-    FT_LO,
-    FT_RATE,
-    FT_RHO,
-    FT_ROWS,
-    FT_SIGMA,
-    FT_UD,
-    TAB_CBAR,
-    TAB_GAMMA,
-    TAB_ROWS,
-)
+from aftc_jsb.loop.layout import FT_EQ17, TAB_CBAR, TAB_GAMMA, TAB_ROWS, fault_frames
 from aftc_jsb.loop.schedule import Schedule
 from aftc_jsb.plant.coords import N_STATES
 from aftc_jsb.plant.sim import Simulation
@@ -28,19 +17,26 @@ from aftc_jsb.scenario.disturbances import MatchedDisturbance
 from aftc_jsb.scenario.parse import Scenario
 
 
-@dataclass
-class LawTables:
-    """The law's per-frame tables for the compiled frame."""
+class LawTables(NamedTuple):
+    """The law's per-frame tables for the compiled frame (a container it takes)."""
 
-    kind: int
+    kind: int  # LAW_* of loop.equations
     M_tab: np.ndarray  # (segments, 2, m, n): K_t and R K_t per segment
     seg: np.ndarray  # (frames,) int64: the segment of each frame
-    gam: np.ndarray  # (TAB_ROWS, frames): gamma(t_k) and the guards' c_bar of each frame
+    gamma: np.ndarray  # (frames,): gamma(t_k) of (27), (29)-(31)
+    c_bar: np.ndarray  # (frames,): the guards' c_bar = margin x the segment's bound (inf: none)
+
+
+def _gamma_rows(frames: int) -> np.ndarray:
+    """(TAB_ROWS, frames): gamma 1 and c_bar inf (gamma and c_bar are views of its rows)."""
+    gam = np.ones((TAB_ROWS, frames))
+    gam[TAB_CBAR] = np.inf
+    return gam
 
 
 @dataclass
 class FaultTables:
-    """Eq. 17 and F w(t) per frame (FT_* rows, frames, m), and when they change."""
+    """Eq. 17 and F w(t) per frame ((frames, m) FAULT_FRAME records), and when they change."""
 
     FT: np.ndarray
     changed: np.ndarray  # (frames,) bool: the eq.-17 parameters differ from the last frame
@@ -50,21 +46,29 @@ class FaultTables:
 def fault_tables(scenario: Scenario, t: np.ndarray, dt: float) -> FaultTables:
     """Faults (eq. 17) and the matched F w(t) for every frame; limits left open."""
     N, m, faults = len(t), len(scenario.input_names), scenario.faults
-    FT = np.zeros((FT_ROWS, N, m))
-    FT[FT_RHO] = 1.0
-    FT[FT_LO], FT[FT_HI], FT[FT_RATE] = -np.inf, np.inf, np.inf
+    FT = fault_frames(N, m)
     only_w = MatchedDisturbance(w=scenario.disturbance.w, F=scenario.disturbance.F)
     zero_x = np.zeros(N_STATES)
+    eq17 = np.zeros((3, N, m))  # rho, sigma, u_d (FT_EQ17), filled frame by frame
+    Fw = np.zeros((N, m))
     for k in range(N):
-        faults.evaluate(t[k], FT[FT_RHO, k], FT[FT_SIGMA, k], FT[FT_UD, k])
+        faults.evaluate(t[k], eq17[0, k], eq17[1, k], eq17[2, k])
         if only_w.active:
-            only_w.evaluate(t[k], zero_x, FT[FT_FW, k])
+            only_w.evaluate(t[k], zero_x, Fw[k])
+    for name, table in zip(FT_EQ17, eq17, strict=True):
+        FT[name] = table
+    FT["Fw"] = Fw
     changed = np.ones(N, dtype=bool)
-    changed[1:] = np.any(np.diff(FT[: FT_UD + 1], axis=1) != 0, axis=(0, 2))
+    changed[1:] = np.any(np.diff(eq17, axis=1) != 0, axis=(0, 2))
     times = {f.onset_s for f in faults.jsbsim_only()}
     times |= {f.end_s for f in faults.jsbsim_only() if f.end_s is not None}
     frames = {int(round(ts / dt)) for ts in times} | {0}
     return FaultTables(FT, changed, frames)
+
+
+def eq17_rows(FT: np.ndarray) -> np.ndarray:
+    """(3, frames, m): eq. 17's rho, sigma, u_d of the (frames, m) fault records."""
+    return np.stack([FT[name] for name in FT_EQ17])
 
 
 @dataclass(frozen=True)
@@ -97,17 +101,19 @@ def jsbsim_fault_overrides(
     out = []
     for f in scenario.faults.jsbsim_only():
         j = scenario.input_names.index(f.actuator)
-        base = {"j": j, "kind": f.kind, "onset_s": f.onset_s, "end_s": f.end_s}
+        base = FaultOverride(j=j, kind=f.kind, onset_s=f.onset_s, end_s=f.end_s)
         if f.kind in ("float", "hardover"):
             ch = sim.profile.channel(f.actuator)
             lo, hi = (sim.get(p) * ch.position_per_unit for p in ch.limits[:2])
             target = 0.0 if f.kind == "float" else (hi if trim[j] >= 0 else lo)
-            out.append(FaultOverride(**base, u_d=target - trim[j] - ref[j]))
+            out.append(replace(base, u_d=target - trim[j] - ref[j]))
         elif f.kind == "position_limit":
+            assert f.position_limits is not None  # ActuatorFault.__post_init__ requires them
             lo, hi = f.position_limits
-            out.append(FaultOverride(**base, lo=lo - trim[j], hi=hi - trim[j]))
+            out.append(replace(base, lo=lo - trim[j], hi=hi - trim[j]))
         elif f.kind == "rate_limit":
-            out.append(FaultOverride(**base, rate=f.rate_limit))
+            assert f.rate_limit is not None  # ActuatorFault.__post_init__ requires it
+            out.append(replace(base, rate=f.rate_limit))
     return out
 
 
@@ -119,12 +125,13 @@ def emulate_jsbsim_faults(
     for o in overrides:
         on = (t >= o.onset_s) & ((t < o.end_s) if o.end_s is not None else True)
         j = o.j
+        col = FT[:, j]
         if o.kind in ("float", "hardover"):
-            FT[FT_RHO, on, j], FT[FT_SIGMA, on, j], FT[FT_UD, on, j] = 0.0, 1.0, o.u_d
+            col["rho"][on], col["sigma"][on], col["u_d"][on] = 0.0, 1.0, o.u_d
         elif o.kind == "position_limit":
-            FT[FT_LO, on, j], FT[FT_HI, on, j] = o.lo, o.hi
+            col["lo"][on], col["hi"][on] = o.lo, o.hi
         elif o.kind == "rate_limit":
-            FT[FT_RATE, on, j] = o.rate
+            col["rate"][on] = o.rate
     return FT
 
 
@@ -138,11 +145,11 @@ def law_tables(
     """Law kind, the gain stack per segment, the segment of each frame, gamma(t_k) and the
     guards' c_bar (one per schedule segment; None: no guard bound)."""
     law = scenario.law
-    gam = np.ones((TAB_ROWS, len(t)))
-    gam[TAB_CBAR] = np.inf
+    gam = _gamma_rows(len(t))
     if schedule is None or law.kind == "none":
+        no_gain = np.zeros((1, 2, m, N_STATES))
         return LawTables(
-            LAW_NONE, np.zeros((1, 2, m, N_STATES)), np.zeros(len(t), dtype=np.int64), gam
+            LAW_NONE, no_gain, np.zeros(len(t), dtype=np.int64), gam[TAB_GAMMA], gam[TAB_CBAR]
         )
     kind = LAW_KINDS[law.kind]
     seg = schedule.frame_segments(t)
@@ -151,4 +158,4 @@ def law_tables(
         gam[TAB_GAMMA] = [gamma(float(tk)) for tk in t]
         if c_bar is not None:
             gam[TAB_CBAR] = np.asarray(c_bar, dtype=float)[seg]
-    return LawTables(kind, schedule.gain_table(), seg, gam)
+    return LawTables(kind, schedule.gain_table(), seg, gam[TAB_GAMMA], gam[TAB_CBAR])

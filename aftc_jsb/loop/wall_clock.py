@@ -21,7 +21,7 @@ import time
 from collections.abc import Iterator
 from types import FrameType
 
-from aftc_jsb.errors import AftcError
+from aftc_jsb.validate import check_limit
 
 REPEAT_S = 0.5  # the alarm repeats while the run goes on: a law that swallows one still ends
 WALL_CLOCK_WORDS = "wall-clock limit"  # how the termination starts
@@ -30,35 +30,6 @@ WALL_CLOCK_WORDS = "wall-clock limit"  # how the termination starts
 class WallClockExpired(BaseException):
     """The wall-clock limit passed inside a Python law (raised by the SIGALRM handler). Not an
     :class:`Exception`, so that a law's own ``except Exception`` does not swallow it."""
-
-
-def check_limit(value: float | None, what: str = "timeout_s") -> float | None:
-    """``value`` as a wall-clock limit in seconds: None (no limit) or positive and finite.
-
-    Parameters
-    ----------
-    value : float or None
-        The limit, s.
-    what : str
-        Its name in the error message.
-
-    Returns
-    -------
-    float or None
-        The checked limit.
-
-    Raises
-    ------
-    AftcError
-        Not a positive finite number.
-    """
-    if value is None:
-        return None
-    ok = isinstance(value, int | float) and not isinstance(value, bool)
-    if not ok or not (math.isfinite(value) and value > 0.0):
-        raise AftcError(f"{what}: a wall-clock limit must be a positive finite number of s, "
-                        f"got {value!r}")  # fmt: skip
-    return float(value)
 
 
 class WallClock:

@@ -19,9 +19,9 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.jit import njit
 from aftc_jsb.plant.sim import InputChannel, Simulation
 
 # actuator state vector (per input): lag input/output and rate-limit output of the last frame
@@ -117,9 +117,9 @@ def _limits(sim: Simulation, ch: InputChannel) -> tuple[float, float]:
 def _value(sim: Simulation, parent: ET.Element, tag: str, default: float) -> float:
     """A number or a property name in ``<tag>``, resolved now; ``default`` when absent."""
     el = parent.find(tag)
-    if el is None or not (el.text or "").strip():
+    text = "" if el is None else (el.text or "").strip()
+    if not text:
         return default
-    text = el.text.strip()
     try:
         return float(text)
     except ValueError:

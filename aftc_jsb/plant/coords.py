@@ -6,7 +6,8 @@ x(0) reads naturally in these units). ``dh`` is the height error from the
 straight glide path through the trim point (not from the trim altitude); with a ship
 (:mod:`aftc_jsb.carrier`) that path is the ship's stabilised glide slope, whose reference
 point moves along the track with the wind over deck.
-Conversion to and from JSBSim properties happens only in this module.
+Conversion of the state to and from JSBSim properties happens only in this module; its
+factors (ft, deg) are :mod:`aftc_jsb.units`.
 """
 
 from __future__ import annotations
@@ -17,15 +18,14 @@ from functools import cached_property
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.jit import njit
 from aftc_jsb.paper import STATE_LABELS, STATE_NAMES, STATE_UNITS  # noqa: F401 (re-exported)
 from aftc_jsb.plant.sim import STATE_TO_IC, AircraftProfile, Simulation, load_profile
 from aftc_jsb.plant.trim import TrimPoint, TrimSchedule
+from aftc_jsb.units import FT_TO_M, RAD_TO_DEG
 
-FT_TO_M = 0.3048
-RAD_TO_DEG = 180.0 / math.pi
 # JSBSim properties behind x, in the order the conversion reads them.
 STATE_PROPERTIES: tuple[str, ...] = (
     "velocities/vt-fps",

@@ -13,10 +13,11 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.jit import njit
 from aftc_jsb.paper import STATE_NAMES, STATE_UNITS
+from aftc_jsb.units import FT_PER_M
 
 # --- stop codes (a plant's reason to stop; 0 = inside the envelope) ---------------------
 STOP_NONE = 0
@@ -77,7 +78,6 @@ class Envelope:
 
 
 SHIP_MIN_AGL_FT = 10.0  # with a ship the deck decides; the sea is the last stop
-FT_PER_M = 1.0 / 0.3048
 
 
 def run_envelope(ship: bool = False) -> Envelope:

@@ -22,8 +22,6 @@ from aftc_jsb.atomic import write_json_atomic
 from aftc_jsb.errors import AftcError
 from aftc_jsb.paper import UNITS
 from aftc_jsb.plant.coords import (
-    FT_TO_M,
-    RAD_TO_DEG,
     STATE_NAMES,
     STATE_TO_IC,
     PaperCoordinates,
@@ -31,6 +29,7 @@ from aftc_jsb.plant.coords import (
 )
 from aftc_jsb.plant.sim import Simulation
 from aftc_jsb.plant.trim import TrimPoint, restore
+from aftc_jsb.units import FT_TO_M, RAD_TO_DEG
 
 if TYPE_CHECKING:
     import control

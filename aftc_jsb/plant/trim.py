@@ -20,9 +20,7 @@ from aftc_jsb.plant.sim import (
     check_finite,
     load_profile,
 )
-
-KT_TO_FPS = 1.6878098571011957
-FT_TO_M = 0.3048
+from aftc_jsb.units import FT_TO_M
 
 # Residual accelerations JSBSim's trim drives to zero, and what each one says.
 _AXIS_MEANING = {

@@ -25,12 +25,11 @@ from aftc_jsb.scenario.expression import (
     eval_G_packed,
     pack_expressions,
 )
+from aftc_jsb.units import FT_PER_M, KT_TO_FPS
 from aftc_jsb.validate import finite, integer, nonnegative, positive
 
 __all__ = ["STATE_VARIABLES", "Expression", "MatchedDisturbance", "Wind"]
 
-KT_TO_FPS = 1.6878098571011957
-FT_PER_M = 1.0 / 0.3048
 TURBULENCE_SPEED = "atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"
 RANDOM_SEED = "atmosphere/randomseed"
 

@@ -58,9 +58,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.jit import njit
 from aftc_jsb.validate import finite
 
 STATE_VARIABLES = ("x1", "x2", "x3", "x4", "x5", "t")
@@ -251,7 +251,7 @@ def _name(node: ast.Name, slots: dict[str, int], where: str, text: str) -> tuple
     )
 
 
-def _call(node: ast.Call, where: str, text: str) -> list[object]:
+def _call(node: ast.Call, where: str, text: str) -> list[ast.expr | int]:
     """The work items of a call: its arguments and opcodes in postfix order."""
     name = node.func.id if isinstance(node.func, ast.Name) else None
     if name not in UNARY_FUNCTIONS and name not in FOLDED_FUNCTIONS:
@@ -265,7 +265,7 @@ def _call(node: ast.Call, where: str, text: str) -> list[object]:
         return [args[0], UNARY_FUNCTIONS[name]]
     if n < 2:
         raise AftcError(f"{where}: {_quote(text)}: {name}() takes 2 or more arguments, got {n}")
-    items: list[object] = [args[0]]
+    items: list[ast.expr | int] = [args[0]]
     for arg in args[1:]:
         items += [arg, FOLDED_FUNCTIONS[name]]
     return items
@@ -284,7 +284,7 @@ def _items(item: ast.expr, where: str, text: str) -> list[Work]:
         calls = _call(item, where, text)
         last = len(calls) - 1
         return [
-            (w, item if k == last else None) if isinstance(w, int) else w  # type: ignore[misc]
+            (w, item if k == last else None) if isinstance(w, int) else w
             for k, w in enumerate(calls)
         ]
     what = type(item.op if isinstance(item, ast.BinOp | ast.UnaryOp) else item).__name__
@@ -328,11 +328,9 @@ def _emit(
             ends.append(item)
             continue
         items = _items(item, where, text)
-        flat = isinstance(item, ast.BinOp) and isinstance(item.left, ast.BinOp)
-        work.extend(
-            (w, depth + (0 if flat and w is item.left else 1))  # type: ignore[union-attr]
-            for w in reversed(items)
-        )
+        left = item.left if isinstance(item, ast.BinOp) else None
+        flat = isinstance(left, ast.BinOp)
+        work.extend((w, depth + (0 if flat and w is left else 1)) for w in reversed(items))
     return ops, vals, ends
 
 
@@ -347,7 +345,7 @@ def _check_constants(
     10``, ``9**9**9``, ``1/0``, ``sqrt(-1)``. Evaluated once by the one evaluator, in float64:
     nothing is folded with Python's unbounded integers, so nothing can explode."""
     constant: list[bool] = []  # per pending value: whether it is a constant
-    compound = []  # op indices that complete a constant node with an operation in it
+    compound = []  # (op index, node) that complete a constant node with an operation in it
     for i, op in enumerate(ops):
         if op in _LEAVES:
             constant.append(op == OP_CONST)
@@ -355,14 +353,15 @@ def _check_constants(
         if op in _BINARY:
             b = constant.pop()
             constant[-1] = constant[-1] and b
-        if constant[-1] and ends[i] is not None:
-            compound.append(i)
+        node = ends[i]
+        if constant[-1] and node is not None:
+            compound.append((i, node))
     if not compound:
         return
     trace = trace_packed(_pack([(ops, vals)]), np.zeros(T_SLOT + 1), 0.0)
-    for i in compound:
+    for i, node in compound:
         if not math.isfinite(trace[i]):
-            part = ast.get_source_segment(text, ends[i]) or text  # type: ignore[arg-type]
+            part = ast.get_source_segment(text, node) or text
             raise AftcError(
                 f"{where}: {_quote(text)}: the constant part {_quote(part)} is {trace[i]} in "
                 "float64 (constants must stay finite)"
@@ -460,8 +459,18 @@ class Expression:
         text, ops, vals = compile_expression(source, variables, where)
         return cls(text, tuple(variables), ops, vals, _pack([(ops, vals)]))
 
+    @property
+    def constant(self) -> float | None:
+        """The value of an expression that is one number (``0.02``), known without running the
+        compiled evaluator; None for any other expression."""
+        if self.ops == (OP_CONST,):
+            return float(self.operands[0])
+        return None
+
     def __call__(self, *values: float) -> float:
         """The value for ``values`` of :attr:`variables`, in their order."""
+        if self.constant is not None and len(values) == len(self.variables):
+            return self.constant
         if len(values) != len(self.variables):
             raise TypeError(
                 f"{self.source!r} takes {len(self.variables)} values, got {len(values)}"

@@ -19,9 +19,9 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.jit import njit
 from aftc_jsb.validate import finite, nonnegative
 
 FAULT_KINDS = ("loss", "outage", "stuck", "hardover", "float", "rate_limit", "position_limit")
@@ -126,7 +126,8 @@ class ActuatorFault:
     def rho_sigma(self) -> tuple[float, float]:
         """(rho_j, sigma_j) while active, paper eq. 17."""
         if self.kind == "loss":
-            return float(self.rho), 0.0  # type: ignore[arg-type]
+            assert self.rho is not None  # _check_parameters requires 0 < rho < 1
+            return float(self.rho), 0.0
         if self.kind == "outage":
             return 0.0, 0.0
         if self.kind == "stuck":
@@ -305,8 +306,10 @@ class _MalfunctionSwitcher:
             name = f"{ch.actuator}/malfunction/{leaf}"
             return {name: (1.0, 0.0)}
         if f.kind == "rate_limit":
+            assert f.rate_limit is not None  # ActuatorFault.__post_init__ requires it
             return {ch.limits[2]: (float(f.rate_limit), get(ch.limits[2]))}
-        lo, hi = f.position_limits  # type: ignore[misc]
+        assert f.position_limits is not None  # the one kind left: position_limit needs them
+        lo, hi = f.position_limits
         return {ch.limits[0]: (lo, get(ch.limits[0])), ch.limits[1]: (hi, get(ch.limits[1]))}
 
     def update(self, t: float) -> None:

@@ -10,14 +10,16 @@ from typing import Any
 import numpy as np
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.learning.augmented import DEFAULT_Z_WEIGHT, augmented_q
-from aftc_jsb.loop.layout import MAX_INTEGRAL
+from aftc_jsb.learning.weights import DEFAULT_Z_WEIGHT, augmented_q
 from aftc_jsb.plant.coords import STATE_NAMES
 from aftc_jsb.scenario.disturbances import Expression
 from aftc_jsb.scenario.sections import Section, check_weights
 from aftc_jsb.validate import finite
 
 LAW_KINDS = ("adaptive", "lqr", "none")
+# integrator states z = int x_i dt of the law's integral action (law.integral) a scenario may
+# ask for; the compiled frame's packed arrays are this much wider (loop.layout.N_WORK)
+MAX_INTEGRAL = 2
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,6 @@ live in ``data/scenarios/`` and can be named without the path.
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -15,7 +14,6 @@ from typing import Any
 
 from aftc_jsb import resources
 from aftc_jsb.errors import AftcError
-from aftc_jsb.loop.wall_clock import check_limit
 from aftc_jsb.plant.coords import STATE_NAMES
 from aftc_jsb.plant.envelope import check_initial_state, run_envelope
 from aftc_jsb.plant.sim import load_profile
@@ -45,7 +43,8 @@ from aftc_jsb.scenario.law_section import parse_law as _law
 from aftc_jsb.scenario.sections import Section as _Section
 from aftc_jsb.scenario.ship_section import Ship, check_approach_time, parse_ship, ship_condition
 from aftc_jsb.toml_limits import read_toml_bounded
-from aftc_jsb.validate import finite
+from aftc_jsb.units import DEG_TO_RAD
+from aftc_jsb.validate import check_limit, finite
 
 __all__ = [
     "GUARD_BOUNDS",
@@ -309,7 +308,7 @@ def _fault(sec: _Section, inputs: tuple[str, ...], duration: float) -> ActuatorF
         raise AftcError(f"{sec.where}: sigma = 1 means a stuck actuator; kind is {kind!r}")
     stuck = _stuck(sec.table("stuck")) if sec.has("stuck") else None
     rate = sec.optional_number("rate_limit", lo=0.0)
-    limits = sec.vector("position_limits", 2) if sec.has("position_limits") else None
+    limits = sec.pair("position_limits") if sec.has("position_limits") else None
     sec.done()
     return ActuatorFault(
         actuator=actuator,
@@ -319,7 +318,7 @@ def _fault(sec: _Section, inputs: tuple[str, ...], duration: float) -> ActuatorF
         rho=rho,
         stuck=stuck,
         rate_limit=rate,
-        position_limits=limits,  # type: ignore[arg-type]
+        position_limits=limits,
     )
 
 
@@ -360,7 +359,7 @@ _ANGLE_NAME = re.compile(r"\b(" + "|".join(ANGLE_STATES) + r")\b")
 
 def radians_reading(source: str) -> str:
     """``source`` with x2 and x4 converted from degrees to radians before G uses them."""
-    return _ANGLE_NAME.sub(lambda m: f"({m.group(1)}*{math.pi / 180.0!r})", source)
+    return _ANGLE_NAME.sub(lambda m: f"({m.group(1)}*{DEG_TO_RAD!r})", source)
 
 
 def _disturbances(
@@ -369,6 +368,8 @@ def _disturbances(
     angle_unit = sec.string("G_angle_unit", "deg", choices=("deg", "rad"))
     G = sec.strings("G")
     if angle_unit == "rad":
+        if G is None:
+            raise AftcError(f'{sec.where}.G_angle_unit: "rad" has no effect without G')
         G = [radians_reading(g) for g in G]
     w = sec.strings("w")
     F_raw = sec._get("F", None)
@@ -385,7 +386,7 @@ def _disturbances(
         gust_kt=ws.number("gust_kt", 0.0, lo=0.0),
         gust_start_s=ws.number("gust_start_s", 0.0, lo=0.0, hi=duration),
         gust_duration_s=ws.number("gust_duration_s", 2.0, lo=0.0, strict_lo=True),
-        gust_direction=ws.vector("gust_direction", 3, [0.0, 0.0, 1.0]),
+        gust_direction=ws.triple("gust_direction", [0.0, 0.0, 1.0]),
         turbulence_severity=ws.integer("turbulence_severity", 0, 0, 7, "MIL-F-8785C"),
         turbulence_windspeed_20ft_kt=ws.number("turbulence_windspeed_20ft_kt", 0.0, lo=0.0),
         seed=ws.integer("seed", seed, 0, SEED_MAX, SEED_WHY),

@@ -20,7 +20,8 @@ class Section:
     def __init__(self, raw: Any, where: str) -> None:
         if not isinstance(raw, dict):
             raise AftcError(f"{where}: expected a table, got {type(raw).__name__}")
-        self.raw, self.where, self.used = raw, where, set()
+        self.raw, self.where = raw, where
+        self.used: set[str] = set()
 
     def _get(self, key: str, default: Any) -> Any:
         self.used.add(key)
@@ -90,6 +91,14 @@ class Section:
         if not isinstance(value, list) or len(value) != size:
             raise AftcError(f"{self.where}.{key}: expected a list of {size} numbers, got {value!r}")
         return tuple(finite(f"{self.where}.{key}", v) for v in value)
+
+    def pair(self, key: str, default: Any = MISSING) -> tuple[float, float]:
+        a, b = self.vector(key, 2, default)
+        return a, b
+
+    def triple(self, key: str, default: Any = MISSING) -> tuple[float, float, float]:
+        a, b, c = self.vector(key, 3, default)
+        return a, b, c
 
     def square(self, key: str, size: int, default: Any = MISSING) -> tuple[tuple[float, ...], ...]:
         """A matrix given as a scalar (times I), a diagonal list, or a list of rows."""

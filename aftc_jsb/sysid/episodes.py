@@ -23,8 +23,6 @@ from aftc_jsb.plant.trim import TrimPoint, restore
 from aftc_jsb.sysid import DEFAULT_EPISODE_S  # noqa: F401 (re-exported)
 from aftc_jsb.sysid.streams import EPISODE_COLUMN, Streams, check_length, collect
 
-FT_PER_M = 1.0 / 0.3048
-
 
 def plan_episodes(duration_s: float, episode_s: float | None, dt: float) -> tuple[int, int]:
     """(episodes, frames per episode) for a total ``duration_s`` cut into ``episode_s`` flights."""

@@ -17,12 +17,17 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
 
 from aftc_jsb.errors import AftcError
 from aftc_jsb.validate import check_keys, integer, positive, require_keys
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+    _Spec = TypeVar("_Spec", bound=DataclassInstance)
 
 DEFAULT_DT = 1.0 / 120.0
 # Phugoid ~0.03 Hz and short period ~0.2-0.3 Hz both inside; well below the ~4.8 Hz (30 rad/s)
@@ -123,8 +128,8 @@ class MultisineSpec:
     def bands(self) -> tuple[Band, ...]:
         """One (low_hz, high_hz) band per input."""
         if isinstance(self.band_hz[0], tuple):
-            return self.band_hz  # type: ignore[return-value]
-        return (self.band_hz,) * self.n_inputs  # type: ignore[return-value]
+            return self.band_hz
+        return (self.band_hz,) * self.n_inputs
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready dict."""
@@ -167,7 +172,7 @@ class PrbsSpec:
 
 
 SignalSpec = MultisineSpec | PrbsSpec
-_KINDS: dict[str, type] = {"multisine": MultisineSpec, "prbs": PrbsSpec}
+_KINDS: dict[str, type[SignalSpec]] = {"multisine": MultisineSpec, "prbs": PrbsSpec}
 
 
 @dataclass(frozen=True)
@@ -236,7 +241,7 @@ class ExcitationSpec:
         )
 
 
-def _build(cls: type, raw: Mapping[str, Any]) -> Any:
+def _build(cls: type[_Spec], raw: Mapping[str, Any]) -> _Spec:
     if not isinstance(raw, Mapping):
         raise AftcError(f"{cls.__name__} must be a mapping, got {type(raw).__name__}")
     fields = set(cls.__dataclass_fields__)

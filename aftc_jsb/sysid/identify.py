@@ -19,6 +19,7 @@ the right singular vector of the smallest singular value), with the rank and con
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from collections.abc import Mapping, Sequence
@@ -29,10 +30,10 @@ import numpy as np
 import scipy.linalg as sla
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.paper import INPUT_NAMES, STATE_NAMES, UNITS
+from aftc_jsb.paper import INPUT_NAMES, STATE_NAMES, UNITS, Channels
 from aftc_jsb.plant.linear_plant import zoh as zoh_discretize
 from aftc_jsb.sysid.modes import sorted_eigenvalues
-from aftc_jsb.validate import positive, require_keys
+from aftc_jsb.validate import positive, require_keys, settings_from_dict
 
 PAPER_STATE_NAMES = STATE_NAMES
 PAPER_INPUT_NAMES = INPUT_NAMES
@@ -398,36 +399,82 @@ def residual_stats(res: np.ndarray, inc: np.ndarray) -> tuple[tuple[float, ...],
     return tuple(map(float, rms)), tuple(map(float, norm)), tuple(map(float, r2))
 
 
+@dataclass(frozen=True)
+class FitSettings:
+    """How :func:`identify` fits, and the excitation it demands of the data (module doc).
+
+    Parameters
+    ----------
+    method : {"discrete-log", "integral"}
+        The exact discrete model and its matrix logarithm, or the trapezoid increments.
+    affine : bool
+        Fit the constant term c (a trim offset) too.
+    max_condition : float
+        Largest condition number of the scaled regressor.
+    samples_per_parameter : int
+        Fewest rows per unknown of a state equation.
+    rms_floor : float
+        Smallest variation RMS of a regressor column, in its units.
+    """
+
+    method: str = "discrete-log"
+    affine: bool = True
+    max_condition: float = MAX_CONDITION
+    samples_per_parameter: int = SAMPLES_PER_PARAMETER
+    rms_floor: float = RMS_FLOOR
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON dict of every field."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any]) -> FitSettings:
+        """Inverse of :meth:`to_dict`; missing fields take their defaults, unknown ones are
+        refused."""
+        return settings_from_dict(cls, raw, "fit settings")
+
+
 def identify(
     X: np.ndarray,
     U: np.ndarray,
     dt: float,
+    settings: FitSettings = FitSettings(),
     *,
-    method: str = "discrete-log",
-    affine: bool = True,
-    state_names: Sequence[str] | None = None,
-    input_names: Sequence[str] | None = None,
-    units: Mapping[str, str] | None = None,
-    max_condition: float = MAX_CONDITION,
-    samples_per_parameter: int = SAMPLES_PER_PARAMETER,
-    rms_floor: float = RMS_FLOOR,
+    channels: Channels | None = None,
     episodes: Any = None,
 ) -> IdentifiedModel:
     """Fit x' = A x + B u (+ c) to ZOH streams; AftcError if the data cannot support it.
 
-    ``episodes`` (one index per frame): transitions between two episodes are not fitted.
+    Parameters
+    ----------
+    X, U : ndarray
+        States (N, n) and inputs (N, m), one row per frame of ``dt`` seconds.
+    dt : float
+        The frame interval (s).
+    settings : FitSettings
+        The method, the affine term and the excitation demanded of the data.
+    channels : Channels, optional
+        Names and units of the columns (default: the paper's).
+    episodes : array_like, optional
+        One index per frame: transitions between two episodes are not fitted.
     """
+    method, affine = settings.method, settings.affine
+    ch = channels or Channels()
     if method not in METHODS:
         raise AftcError(f"method = {method!r} unknown: use one of {METHODS}")
     X, U, dt = _check_streams(X, U, dt)
     n, m = X.shape[1], U.shape[1]
-    sn = _names(state_names, n, PAPER_STATE_NAMES, "x", "state_names")
-    un = _names(input_names, m, PAPER_INPUT_NAMES, "u", "input_names")
-    unit_map = _units(sn + un, units)
+    sn = _names(ch.state_names, n, PAPER_STATE_NAMES, "x", "state_names")
+    un = _names(ch.input_names, m, PAPER_INPUT_NAMES, "u", "input_names")
+    unit_map = _units(sn + un, ch.units)
     keep = same_episode(X.shape[0], episodes)
     reg = _regressor(X, U, method, affine, sn, un, keep)
     centre, scale, spread = _scaling(reg)
-    limits = (float(max_condition), int(samples_per_parameter), float(rms_floor))
+    limits = (
+        float(settings.max_condition),
+        int(settings.samples_per_parameter),
+        float(settings.rms_floor),
+    )
     rank, cond = _excitation_check(reg, centre, scale, spread, limits)
     theta = _solve(reg, centre, scale)
     build = _log_model if method == "discrete-log" else _integral_model

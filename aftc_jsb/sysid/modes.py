@@ -150,6 +150,7 @@ def compare_eigenvalues(
     rows, cols = linear_sum_assignment(np.abs(lam[:, None] - mu[None, :]))
     floor = rel_floor * float(np.max(np.abs(lam)))
     pairs = []
+    abs_errors, rel_errors = [], []
     for i, j in zip(rows, cols, strict=True):
         err = float(abs(lam[i] - mu[j]))
         denom = max(float(abs(lam[i])), floor)
@@ -157,8 +158,6 @@ def compare_eigenvalues(
         pairs.append(
             {"ref": complex(lam[i]), "id": complex(mu[j]), "abs_error": err, "rel_error": rel}
         )
-    return {
-        "pairs": pairs,
-        "max_abs_error": max(p["abs_error"] for p in pairs),
-        "max_rel_error": max(p["rel_error"] for p in pairs),
-    }
+        abs_errors.append(err)
+        rel_errors.append(rel)
+    return {"pairs": pairs, "max_abs_error": max(abs_errors), "max_rel_error": max(rel_errors)}

@@ -24,7 +24,6 @@ Parameter confidence intervals come from the least-squares covariance ``s^2 (J^T
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,6 +31,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.paper import Channels
 from aftc_jsb.sysid.identify import (
     IdentifiedModel,
     _fit_stats,
@@ -68,6 +68,8 @@ def kinematic_rows(
     a_theta[2] = 1.0
     g0 = math.radians(gamma0_deg)
     tan_p = math.tan(math.radians(gamma0_deg if path_gamma_deg is None else path_gamma_deg))
+    # deg -> rad as (. * pi) / 180, not * units.DEG_TO_RAD (another rounding): the bits the
+    # shipped bundles were identified with
     g = vt0_mps * (math.cos(g0) + tan_p * math.sin(g0)) * math.pi / 180.0
     a_h = np.zeros(n)
     a_h[0] = math.sin(g0) - tan_p * math.cos(g0)
@@ -192,14 +194,12 @@ def identify_structured(
     imposed: dict[int, Any],
     *,
     episodes: Any = None,
-    state_names: Sequence[str] | None = None,
-    input_names: Sequence[str] | None = None,
-    units: dict[str, str] | None = None,
+    channels: Channels | None = None,
 ) -> StructuredFit:
-    """Fit only the rows not in ``imposed`` ({row: (A row, B row)}, c = 0 there); see module doc."""
-    start = identify(
-        X, U, dt, episodes=episodes, state_names=state_names, input_names=input_names, units=units
-    )
+    """Fit only the rows not in ``imposed`` ({row: (A row, B row)}, c = 0 there); see module doc.
+
+    ``channels``: names and units of the columns (:func:`identify`'s)."""
+    start = identify(X, U, dt, episodes=episodes, channels=channels)
     n, m = start.n, start.m
     F0 = np.zeros((n + m + 1, n + m + 1))
     F0[:n, :n], F0[:n, n : n + m], F0[:n, -1] = start.A, start.B, start.c
@@ -267,20 +267,16 @@ def identify_through_integrators(
     scheme: IntegratorScheme,
     *,
     episodes: Any = None,
-    state_names: Sequence[str] | None = None,
-    input_names: Sequence[str] | None = None,
-    units: dict[str, str] | None = None,
+    channels: Channels | None = None,
     start: IdentifiedModel | None = None,
 ) -> StructuredFit:
     """The dynamic rows by least squares through JSBSim's rules, the others ``imposed``.
 
     ``start``: the free fit of the same data (:func:`identify`, which also checks their
-    excitation), when the caller has it already."""
+    excitation), when the caller has it already; else fitted here with ``channels`` (names
+    and units of the columns)."""
     if start is None:
-        start = identify(
-            X, U, dt, episodes=episodes, state_names=state_names, input_names=input_names,
-            units=units,
-        )  # fmt: skip
+        start = identify(X, U, dt, episodes=episodes, channels=channels)
     n, m = start.n, start.m
     if sorted(imposed) != [THETA_ROW, H_ROW] or n != 5:
         raise AftcError("identification through the integrators imposes the dtheta and dh rows")

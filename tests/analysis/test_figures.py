@@ -15,7 +15,7 @@ from aftc_jsb.analysis.figures import figure_estimates
 def test_importing_the_runner_and_compare_keeps_the_users_backend() -> None:
     code = (
         "import matplotlib; matplotlib.use('svg'); "
-        "import aftc_jsb.runner, aftc_jsb.analysis.compare, aftc_jsb.analysis.figures; "
+        "import aftc_jsb.runner, aftc_jsb.experiments.compare, aftc_jsb.analysis.figures; "
         "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend()"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -157,12 +157,13 @@ def test_when_both_stop_the_last_to_stop_sets_the_axes() -> None:
     assert "-1e+04" in _ax_texts(fig.axes[2])  # the note says how far the linear trace went
 
 
+@pytest.mark.slow
 def test_events_and_stops_are_labelled_on_every_figure() -> None:
     log = _log(seconds=20.0)
     figs = [
         fm.draw_estimates(log, ["6dof", "linear"], EVENTS, "t", stops=DIVERGED),
         fm.draw_states(log, ["6dof", "linear"], EVENTS, "t", stops=DIVERGED),
-        fm.draw_inputs(log, ["6dof", "linear"], INPUTS, UNITS, EVENTS, "t", DIVERGED, LIMITS),
+        fm.draw_inputs(log, ["6dof", "linear"], UNITS, EVENTS, "t", DIVERGED, LIMITS),
     ]
     for fig in figs:
         top = _ax_texts(fig.axes[0])
@@ -197,7 +198,7 @@ def _horizontal_at(ax: Axes) -> set[float]:
 def test_the_inputs_figure_draws_the_position_limits_and_shows_the_command() -> None:
     log = _log(seconds=60.0, linear_stop=None)
     both = {"6dof": "completed", "linear": "completed"}
-    fig = fm.draw_inputs(log, ["6dof", "linear"], INPUTS, UNITS, EVENTS, "t", both, LIMITS)
+    fig = fm.draw_inputs(log, ["6dof", "linear"], UNITS, EVENTS, "t", both, LIMITS)
     for ax, lim in zip(fig.axes, LIMITS, strict=True):
         assert {lim["min_dev"], lim["max_dev"]} <= _horizontal_at(ax)
         lo, hi = ax.get_ylim()
@@ -229,6 +230,7 @@ def _slow_states() -> Any:
     return log
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stops", [DIVERGED, BOTH_STOP], ids=["diverged", "both-stop"])
 def test_every_label_is_inside_the_canvas(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path, stops: dict[str, str]
@@ -241,14 +243,14 @@ def test_every_label_is_inside_the_canvas(
     fm.figure_states(log, plants, EVENTS, "paper-fig", tmp_path / "b.png", stops=stops)
     fm.figure_estimates(log, plants, EVENTS, "paper-fig", tmp_path / "c.png", stops=stops)
     fm.figure_inputs(
-        log, plants, INPUTS, UNITS, EVENTS, "paper-fig", tmp_path / "d.png", stops=stops,
-        limits=LIMITS,
-    )  # fmt: skip
+        log, plants, UNITS, EVENTS, "paper-fig", tmp_path / "d.png", stops=stops, limits=LIMITS
+    )
     assert len(figs) == 4
     for fig in figs:
         _assert_inside_canvas(fig)
 
 
+@pytest.mark.slow
 def test_stops_close_together_get_labels_that_do_not_overlap() -> None:
     log = _log(seconds=20.0, linear_stop=5, six_stop=6)
     stops = {"6dof": "ground at t = 0.050 s", "linear": "linear state diverged at t = 0.042 s"}
@@ -268,7 +270,7 @@ def test_stops_close_together_get_labels_that_do_not_overlap() -> None:
 def test_the_divergence_figure_title_is_not_clipped(
     monkeypatch: pytest.MonkeyPatch, tmp_path: Path
 ) -> None:
-    from aftc_jsb.analysis.compare import figures as cf
+    from aftc_jsb.experiments.compare import figures as cf
 
     figs = _captured(monkeypatch, cf)
     t = np.linspace(0, 20, 200)
@@ -286,13 +288,13 @@ def test_the_divergence_figure_title_is_not_clipped(
     _assert_inside_canvas(fig)
     r = renderer(fig)
     head = fig.axes[0].title.get_window_extent(r)
-    assert not head.overlaps(fig.get_suptitle() and fig._suptitle.get_window_extent(r))  # noqa: SLF001
+    assert not head.overlaps(fig.get_suptitle() and fig._suptitle.get_window_extent(r))
     assert all("[" in ax.get_ylabel() for ax in fig.axes)
 
 
 def test_campaign_axes_have_units_and_no_value_markers_do_not_overlap() -> None:
-    import aftc_jsb.analysis.campaign as c
-    from aftc_jsb.analysis.campaign.plots import axis_label, draw_campaign
+    import aftc_jsb.experiments.campaign as c
+    from aftc_jsb.experiments.campaign.plots import axis_label, draw_campaign
 
     spec = c.parse_spec({"base": "fault-loss", "grid": {"faults[0].rho": [0.2, 0.4]}})
     assert axis_label("faults[0].rho", spec) == "faults[0].rho [-]"
@@ -321,8 +323,8 @@ def test_a_run_passes_its_limits_stops_and_labelled_events_to_the_figures(
 ) -> None:
     import dataclasses
 
+    from aftc_jsb.analysis import run_files
     from aftc_jsb.learning.bundle import ModelBundle
-    from aftc_jsb.loop import outputs
     from aftc_jsb.loop.runner import run
     from aftc_jsb.scenario.parse import load_scenario
 
@@ -333,14 +335,14 @@ def test_a_run_passes_its_limits_stops_and_labelled_events_to_the_figures(
             calls[_name] = {"args": args, **kwargs}
             return tmp_path / f"{_name}.png"
 
-        monkeypatch.setattr(outputs, name, record)
+        monkeypatch.setattr(run_files, name, record)
     sc = dataclasses.replace(load_scenario("paper-fig"), duration_s=0.5)
     result = run(sc, bundle=ModelBundle.open("data/cvf"))
     limits = result.info["input_limits"]
     assert [d["input"] for d in limits] == list(sc.input_names)
     dc = limits[1]
     assert dc["max_dev"] - dc["min_dev"] == pytest.approx(20.0)  # the DLC's 0-20 deg range
-    outputs.save_run(result, tmp_path)
+    run_files.save_run(result, tmp_path)
     assert calls["figure_inputs"]["limits"] == limits
     assert "linear state diverged" in calls["figure_states"]["stops"]["linear"]
     assert calls["figure_estimates"]["args"][2] == fm.scenario_events(sc)

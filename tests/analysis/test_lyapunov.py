@@ -29,7 +29,7 @@ def test_v_is_the_formula_of_35_with_p_switching() -> None:
     np.testing.assert_allclose(trace.V, expect, rtol=1e-12)
 
 
-def test_v_never_rises_on_the_continuous_rung_of_nominal(shipped_bundle) -> None:  # noqa: ANN001
+def test_v_never_rises_on_the_continuous_rung_of_nominal(shipped_bundle) -> None:
     bundle = ModelBundle.open(shipped_bundle)
     sc = load_scenario("nominal")
     res = run(sc, plant="continuous", bundle=bundle)

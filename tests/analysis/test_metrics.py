@@ -56,7 +56,7 @@ def test_a_single_run_summary_reports_the_chattering_figure() -> None:
     import tomllib
 
     from aftc_jsb.analysis.metrics import chatter_reversals_per_s
-    from aftc_jsb.loop.outputs import run_summary_dict
+    from aftc_jsb.analysis.run_files import run_summary_dict
     from aftc_jsb.loop.runner import run
     from aftc_jsb.resources import scenarios_dir
     from aftc_jsb.scenario.parse import parse_scenario

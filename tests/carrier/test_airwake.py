@@ -94,6 +94,7 @@ def test_v1_spec_variance_is_its_spectrum_integral():
     assert pytest.approx(4.2415, abs=1e-4) == aw.SIGMA_V1
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("white", "k"), [(True, 1.0), (False, 0.5)])
 def test_burble_u4_variance_and_psd(white, k):
     """u4: sigma(X), tau(X) from Figure 13; the spec's Input halves the variance."""
@@ -110,6 +111,7 @@ def test_burble_u4_variance_and_psd(white, k):
     assert_spectrum(u, dt, model, wrong, fc / 5, fc * 5)
 
 
+@pytest.mark.slow
 def test_burble_v4_w4_variance_and_psd():
     dt, n = 0.05, 1_500_000
     y = run(aw.AW_BURBLE | aw.AW_BURBLE_WHITE, n, dt)[2000:]

@@ -14,7 +14,7 @@ from aftc_jsb.scenario.parse import load_scenario
 def test_the_mapping_reproduces_the_6dof_hook_track_from_its_own_states() -> None:
     """Fed the 6-DOF's x (no air wake: air mass and ground frame agree), the linearised path
     kinematics give back the hook track the 6-DOF measured, to a fraction of a foot."""
-    loop = prepare_loop(load_scenario("carrier-paper-faults"), "both")
+    loop = prepare_loop(load_scenario("carrier-paper-faults"), plant="both")
     log = loop.log.frame(loop.run())
     own = log.drop(columns=[c for c in log if c.startswith("linear.x_")])
     own = own.rename(columns=lambda c: c.replace("6dof.", "linear.") if "6dof.x_" in c else c)

@@ -16,7 +16,6 @@ from aftc_jsb.carrier.ship import (
     CS_PITCH,
     CS_RAMP_Z,
     CS_SIZE,
-    FT_TO_M,
     SH_HEAVE,
     SH_N_HEAVE,
     SH_N_PITCH,
@@ -34,6 +33,7 @@ from aftc_jsb.errors import AftcError
 from aftc_jsb.plant.coords import RAW_H, RAW_S, RAW_SIZE, RAW_T, paper_coordinates
 from aftc_jsb.resources import bundle_path, scenarios_dir
 from aftc_jsb.scenario.parse import parse_scenario
+from aftc_jsb.units import FT_TO_M
 
 HOOK = (-25.0, 5.0)  # hook 25 ft aft of and 5 ft below the CG (body axes)
 MOTION = DeckMotion(

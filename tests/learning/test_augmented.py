@@ -24,6 +24,8 @@ from aftc_jsb.learning.augmented import (
     learn_augmented,
     split_gain,
 )
+from aftc_jsb.learning.settings import DataOptions
+from aftc_jsb.learning.solve import Learner
 from aftc_jsb.learning.synthetic import approach_aircraft, multisine, zoh_simulate
 from aftc_jsb.plant.linearize import LinearModel
 from aftc_jsb.sysid.streams import load
@@ -61,7 +63,7 @@ def episodes() -> dict:
 
 
 @pytest.fixture(scope="module")
-def shipped(shipped_bundle) -> dict:  # noqa: ANN001
+def shipped(shipped_bundle) -> dict:
     streams = load(shipped_bundle / "streams")
     models = {
         w: LinearModel.load_json(shipped_bundle / f"linear_model_{w}.json")
@@ -88,8 +90,8 @@ def test_exact_synthetic_gain_matches_augmented_care(
         (c["t"], c["X"], c["U"]),
         R=R,
         integrate=integrate,
+        learner=Learner(data=DataOptions(interval_frames=60)),
         episodes=c["ep"],
-        data_options={"interval_frames": 60},
     )
     q = len(integrate)
     A_aug, B_aug = augment(c["A"], c["B"], [STATES.index(s) for s in integrate])
@@ -115,7 +117,8 @@ def test_corrected_z_is_what_makes_it_exact(episodes: dict) -> None:
     errs = {}
     for quad in ("corrected", "trapezoid"):
         aug = augment_streams((c["t"], c["X"], c["U"]), episodes=c["ep"], quadrature=quad)
-        K = learn(aug.learning_data(interval_frames=60), Q, R).K  # the learner: corrected
+        data = aug.learning_data(DataOptions(interval_frames=60))
+        K = learn(data, Q, R).K  # the learner: corrected
         errs[quad] = relative_gain_error(K, K_ref)
     assert errs["corrected"] < 1e-7 and errs["trapezoid"] > 20 * errs["corrected"], errs
 

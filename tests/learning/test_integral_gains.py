@@ -82,7 +82,7 @@ def test_learned_into_a_bundle_from_its_own_streams_and_listed(tmp_path: Path) -
     assert mf.build_manifest(copy) == mf.read_manifest(copy)
 
 
-def test_learn_cli_learns_the_augmented_gain(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+def test_learn_cli_learns_the_augmented_gain(tmp_path: Path, capsys) -> None:
     out = tmp_path / "K.json"
     streams = str(bundle_dir() / "streams")
     assert main(["learn", "--streams", streams, "--integral", "dh", "--out", str(out)]) == 0
@@ -111,7 +111,7 @@ def test_learn_cli_integral_repeated_or_listed_is_the_same(tmp_path: Path) -> No
         (["--integral", "dh", "--integral-weight", "0"], r"--integral-weight must be > 0"),
     ],
 )
-def test_learn_cli_refuses_bad_integral_arguments(args: list[str], needle: str, capsys) -> None:  # noqa: ANN001
+def test_learn_cli_refuses_bad_integral_arguments(args: list[str], needle: str, capsys) -> None:
     streams = str(bundle_dir() / "streams")
     assert main(["learn", "--streams", streams, *args]) == 2
     err = capsys.readouterr().err

@@ -28,6 +28,8 @@ from aftc_jsb.learning import (
     streams_arrays,
     validate_weights,
 )
+from aftc_jsb.learning.data import IntervalIntegrals
+from aftc_jsb.learning.settings import DataOptions
 from aftc_jsb.learning.synthetic import (
     approach_aircraft,
     exact_frame_integrals,
@@ -101,7 +103,7 @@ def test_relearn_for_small_r_from_same_data(case: dict) -> None:
 def test_corrected_quadrature_beats_trapezoid(random_case: dict) -> None:
     c = random_case
     ref = care_gain(c["A"], c["B"], Q10, R1)
-    trap = build_learning_data(c["t"], c["X"], c["U"], quadrature="trapezoid")
+    trap = build_learning_data(c["t"], c["X"], c["U"], DataOptions(quadrature="trapezoid"))
     e_trap = relative_gain_error(learn(trap, Q10, R1).K, ref)
     e_corr = relative_gain_error(learn(c["data"], Q10, R1).K, ref)
     assert 1e-6 < e_trap < 1e-3
@@ -110,9 +112,8 @@ def test_corrected_quadrature_beats_trapezoid(random_case: dict) -> None:
 
 def test_smooth_window_is_exact_too(random_case: dict) -> None:
     c = random_case
-    data = build_learning_data(
-        c["t"], c["X"], c["U"], window="smooth", interval_frames=120, stride_frames=30
-    )
+    options = DataOptions(window="smooth", interval_frames=120, stride_frames=30)
+    data = build_learning_data(c["t"], c["X"], c["U"], options)
     ref = care_gain(c["A"], c["B"], Q10, R1)
     assert relative_gain_error(learn(data, Q10, R1).K, ref) < 1e-5
 
@@ -126,7 +127,9 @@ def test_exact_interval_integrals_give_machine_precision(random_case: dict) -> N
     cxx = np.concatenate([np.zeros((1, 5, 5)), np.cumsum(fxx, axis=0)])
     cxu = np.concatenate([np.zeros((1, 5, 3)), np.cumsum(fxu, axis=0)])
     data = learning_data_from_integrals(
-        c["X"][a], c["X"][b], cxx[b] - cxx[a], cxu[b] - cxu[a], None, c["t"][b] - c["t"][a]
+        IntervalIntegrals(
+            c["X"][a], c["X"][b], cxx[b] - cxx[a], cxu[b] - cxu[a], c["t"][b] - c["t"][a]
+        )
     )
     ref = care_gain(c["A"], c["B"], Q10, R1)
     assert relative_gain_error(learn(data, Q10, R1).K, ref) < 1e-9
@@ -168,7 +171,7 @@ def test_affine_term_absorbs_constant_offset() -> None:
     d = B @ np.array([0.0, 0.0, 1.0])  # logged throttle reads 1 % below what acts
     t, X, U = zoh_simulate(A, B, DT, multisine(N_FRAMES, 3, DT), Kb, d=d)
     ref = care_gain(A, B, Q10, R1)
-    without = learn(build_learning_data(t, X, U, affine=False), Q10, R1)
+    without = learn(build_learning_data(t, X, U, DataOptions(affine=False)), Q10, R1)
     with_aff = learn(build_learning_data(t, X, U), Q10, R1)
     assert relative_gain_error(without.K, ref) > 0.05
     assert relative_gain_error(with_aff.K, ref) < 1e-5
@@ -237,7 +240,9 @@ def test_psd_q_accepted() -> None:
 def test_too_short_streams(random_case: dict) -> None:
     c = random_case
     with pytest.raises(AftcError, match="intervals"):
-        build_learning_data(c["t"][:200], c["X"][:200], c["U"][:200], interval_frames=10)
+        build_learning_data(
+            c["t"][:200], c["X"][:200], c["U"][:200], DataOptions(interval_frames=10)
+        )
     with pytest.raises(AftcError, match="increase"):
         build_learning_data(c["t"][::-1], c["X"], c["U"])
 
@@ -305,10 +310,9 @@ def test_one_percent_measurement_noise(random_case: dict) -> None:
             c["t"],
             Xn,
             Un,
-            window="smooth",
-            quadrature="trapezoid",
-            interval_frames=120,
-            stride_frames=30,
+            DataOptions(
+                window="smooth", quadrature="trapezoid", interval_frames=120, stride_frames=30
+            ),
         ),
         Q10,
         R1,
@@ -323,7 +327,7 @@ def test_general_dimensions_n4_m2() -> None:
     A, B = 0.7 * rng.normal(size=(4, 4)), rng.normal(size=(4, 2))
     Kb = care_gain(A, B, np.eye(4), np.eye(2))
     t, X, U = zoh_simulate(A, B, DT, multisine(N_FRAMES, 2, DT, seed=4), Kb)
-    data = build_learning_data(t, X, U, window="smooth")
+    data = build_learning_data(t, X, U, DataOptions(window="smooth"))
     Q, R = np.diag([1.0, 2.0, 3.0, 4.0]), np.diag([0.5, 2.0])
     res = learn(data, Q, R)
     assert res.K.shape == (2, 4) and res.rank_needed == 10 + 8 + 4 + 8
@@ -393,12 +397,14 @@ def test_settings_defaults_round_trip_and_refusals() -> None:
 
 def test_learn_keywords_and_settings_agree(random_case: dict) -> None:
     data = random_case["data"]
-    a = learn(data, Q10, R1, tol=1e-9, safety=0.8)
+    changed = LearnSettings().replace("vi", tol=1e-9, safety=0.8)
+    assert changed == LearnSettings(vi_tol=1e-9, safety=0.8)
+    a = learn(data, Q10, R1, settings=changed)
     b = learn(data, Q10, R1, settings=LearnSettings(vi_tol=1e-9, safety=0.8))
     assert np.array_equal(a.K, b.K) and a.iterations == b.iterations
     with pytest.raises(AftcError, match="value iteration did not converge.*vi_max_iter"):
-        learn(data, Q10, R1, max_iter=5)
+        learn(data, Q10, R1, settings=LearnSettings(vi_max_iter=5))
     with pytest.raises(AftcError, match="policy iteration did not converge.*pi_max_iter"):
-        learn(data, Q10, R1, "pi", random_case["Kb"], max_iter=1)
+        learn(data, Q10, R1, "pi", random_case["Kb"], settings=LearnSettings(pi_max_iter=1))
     with pytest.raises(AftcError, match="unknown key.*tolerance"):
-        learn(data, Q10, R1, tolerance=1e-9)
+        LearnSettings().replace(tolerance=1e-9)

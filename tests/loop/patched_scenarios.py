@@ -7,7 +7,7 @@ import tomllib
 from aftc_jsb.scenario.parse import Scenario, parse_scenario, scenarios_dir
 
 
-def patched_scenario(name: str, **patch) -> Scenario:  # noqa: ANN003
+def patched_scenario(name: str, **patch) -> Scenario:
     """``name`` with each ``section=value`` merged (a table) or replaced (a value)."""
     raw = tomllib.loads((scenarios_dir() / f"{name}.toml").read_text())
     for section, values in patch.items():

@@ -10,7 +10,7 @@ import pytest
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
 from aftc_jsb.loop.equations import boundary_layer, multiplier_at_origin, project_estimates
-from aftc_jsb.loop.law import AdaptiveLaw
+from aftc_jsb.loop.law import AdaptiveLaw, AdaptiveSettings
 from aftc_jsb.loop.runner import make_law, run
 from aftc_jsb.plant.coords import STATE_NAMES
 from aftc_jsb.scenario.parse import load_scenario
@@ -19,13 +19,13 @@ K = np.array([[1.0, 0.5, 0.2, 0.1, 0.3], [0.2, 1.0, 0.0, 0.4, 0.1], [0.3, 0.0, 1
 
 
 @pytest.fixture(scope="module")
-def bundle(shipped_bundle) -> ModelBundle:  # noqa: ANN001
+def bundle(shipped_bundle) -> ModelBundle:
     return ModelBundle.open(shipped_bundle)
 
 
 def _law(guards: tuple[str, ...], c_bar: float = 2.0) -> AdaptiveLaw:
-    return AdaptiveLaw(K, np.eye(3), 1.0, 1.45, 0.9, 0.02, 20.0, 20.0, guards=guards,
-                       c_bar=[c_bar])  # fmt: skip
+    settings = AdaptiveSettings(1.0, 1.45, 0.9, 0.02, 20.0, 20.0, guards=guards)
+    return AdaptiveLaw(K, np.eye(3), settings, c_bar=[c_bar])
 
 
 def test_projection_keeps_c_below_the_bound_where_the_paper_law_crosses_it() -> None:
@@ -72,7 +72,8 @@ def test_boundary_layer_k2_equals_the_paper_k2_outside_the_layer() -> None:
 
 def test_guards_need_their_bound_and_known_names() -> None:
     with pytest.raises(AftcError, match="c_bar"):
-        AdaptiveLaw(K, np.eye(3), 1.0, 1.45, 0.9, 0.02, 20.0, 20.0, guards=("projection",))
+        settings = AdaptiveSettings(1.0, 1.45, 0.9, 0.02, 20.0, 20.0, guards=("projection",))
+        AdaptiveLaw(K, np.eye(3), settings)
     with pytest.raises(AftcError, match="unknown guard"):
         _law(("clamp",))
 
@@ -106,7 +107,7 @@ def test_compiled_guarded_law_equals_the_reference_class(bundle: ModelBundle) ->
         )
 
 
-def make_law_without_anti_windup(scenario, gains, m):  # noqa: ANN001, ANN201
+def make_law_without_anti_windup(scenario, gains, m):
     return make_law(scenario, gains, m)
 
 

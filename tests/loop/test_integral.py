@@ -30,7 +30,7 @@ HASHES = Path(__file__).parent / "data" / "no_integral_log_hashes.json"
 
 
 @pytest.fixture(scope="module")
-def bundle(shipped_bundle) -> ModelBundle:  # noqa: ANN001
+def bundle(shipped_bundle) -> ModelBundle:
     return ModelBundle.open(shipped_bundle)
 
 
@@ -190,7 +190,7 @@ def _copy(bundle: ModelBundle, tmp_path: Path) -> Path:
     return copy
 
 
-def test_a_gain_whose_integrated_states_disagree_is_refused(bundle, tmp_path) -> None:  # noqa: ANN001
+def test_a_gain_whose_integrated_states_disagree_is_refused(bundle, tmp_path) -> None:
     copy = _copy(bundle, tmp_path)
     sc = patched_scenario("lqr-integral", duration_s=1.0)
     path = ModelBundle.open(copy).gain_path(sc.law.gain_weight(), np.array(sc.law.R), ("dh",))
@@ -203,7 +203,7 @@ def test_a_gain_whose_integrated_states_disagree_is_refused(bundle, tmp_path) ->
         run(sc, plant="linear", bundle=ModelBundle.open(copy))
 
 
-def test_a_gain_of_the_wrong_width_for_the_scenario_is_refused_naming_it(bundle, tmp_path) -> None:  # noqa: ANN001
+def test_a_gain_of_the_wrong_width_for_the_scenario_is_refused_naming_it(bundle, tmp_path) -> None:
     copy = _copy(bundle, tmp_path)
     sc = patched_scenario("lqr-integral", duration_s=1.0)
     path = ModelBundle.open(copy).gain_path(sc.law.gain_weight(), np.array(sc.law.R), ("dh",))

@@ -18,10 +18,10 @@ import pytest
 from patched_scenarios import patched_scenario
 
 from aftc_jsb import cli
-from aftc_jsb.analysis.campaign import backends
+from aftc_jsb.analysis import run_files
+from aftc_jsb.analysis.run_files import FLOWN_FILES, save_run
 from aftc_jsb.errors import OutputError
-from aftc_jsb.loop import outputs
-from aftc_jsb.loop.outputs import FLOWN_FILES, save_run
+from aftc_jsb.experiments.campaign import backends
 from aftc_jsb.loop.runner import run
 from aftc_jsb.scenario.parse import scenarios_dir
 
@@ -62,6 +62,7 @@ def _no_temporaries(folder: Path) -> bool:
     return not any(".aftc-tmp-" in p.name for p in folder.iterdir())
 
 
+@pytest.mark.slow
 def test_acmi_of_a_run_stopped_on_the_envelope_is_written(tmp_path, shipped_bundle) -> None:
     """The stop reason carries '|', the event separator: escaped, every file written."""
     out = tmp_path / "o"
@@ -94,7 +95,7 @@ def test_a_product_that_fails_is_recorded_and_the_rest_written(
     def broken(*args: Any, **kwargs: Any) -> Path:
         raise failure
 
-    monkeypatch.setattr(outputs, "figure_states", broken)
+    monkeypatch.setattr(run_files, "figure_states", broken)
     saved = save_run(stopped_run, tmp_path)
     assert not saved.complete
     cause = saved.failures["fig2_states.png"]
@@ -109,13 +110,14 @@ def test_a_product_that_fails_is_recorded_and_the_rest_written(
     assert len(pd.read_parquet(tmp_path / "log.parquet")) == stopped_run.log.shape[0]
 
 
+@pytest.mark.slow
 def test_the_command_line_reports_a_missing_product_and_exits_1(
     tmp_path, shipped_bundle, monkeypatch, capsys
 ) -> None:
     def broken(*args: Any, **kwargs: Any) -> Path:
         raise ValueError("text must not contain '|'")
 
-    monkeypatch.setattr(outputs, "write_run_acmi", broken)
+    monkeypatch.setattr(run_files, "write_run_acmi", broken)
     out = tmp_path / "o"
     scenario = _diverging_toml(tmp_path, shipped_bundle)
     code = cli.main(["run", str(scenario), "--plant", "6dof", "--acmi", "-q", "--out", str(out)])
@@ -126,6 +128,7 @@ def test_the_command_line_reports_a_missing_product_and_exits_1(
     assert {"log.parquet", "summary.json"} <= {p.name for p in out.iterdir()}
 
 
+@pytest.mark.slow
 def test_a_full_disk_on_the_log_keeps_the_previous_set(tmp_path, stopped_run, monkeypatch) -> None:
     save_run(stopped_run, tmp_path)
     before = _digest(tmp_path)
@@ -183,13 +186,14 @@ def test_an_interrupt_during_the_log_write_is_held_until_the_summary_is_written(
     assert set(failed.values()) == {"interrupted before it was written"}
 
 
+@pytest.mark.slow
 def test_an_interrupt_between_products_keeps_those_written(
     tmp_path, stopped_run, monkeypatch
 ) -> None:
     def interrupt(*args: Any, **kwargs: Any) -> Path:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(outputs, "figure_inputs", interrupt)
+    monkeypatch.setattr(run_files, "figure_inputs", interrupt)
     with pytest.raises(KeyboardInterrupt):
         save_run(stopped_run, tmp_path)
     names = {p.name for p in tmp_path.iterdir()}
@@ -198,6 +202,7 @@ def test_an_interrupt_between_products_keeps_those_written(
     assert set(failed) == {"fig3_inputs.png", "flight.acmi"}
 
 
+@pytest.mark.slow
 def test_a_campaign_row_whose_outputs_were_not_all_written_is_failed(tmp_path, monkeypatch) -> None:
     """The campaign worker (in-process here) flies, keeps the metrics, and fails the row."""
     import tomllib
@@ -205,7 +210,7 @@ def test_a_campaign_row_whose_outputs_were_not_all_written_is_failed(tmp_path, m
     def broken(*args: Any, **kwargs: Any) -> Path:
         raise ValueError("renderer broke")
 
-    monkeypatch.setattr(outputs, "write_run_acmi", broken)
+    monkeypatch.setattr(run_files, "write_run_acmi", broken)
     raw = tomllib.loads((scenarios_dir() / "nominal.toml").read_text())
     raw.update(DIVERGING)
     task = {"run_id": "r0000", "scenario": raw, "plant": "6dof", "source": "test",

@@ -69,6 +69,7 @@ def test_the_default_limit_is_half_the_memory_capped(monkeypatch: pytest.MonkeyP
 # --- the CLI: refused before any work ----------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_an_hour_at_10_khz_is_refused_before_any_work(tmp_path: Path, hour_file: Path) -> None:
     out = tmp_path / "out"
     res = timed_cli(tmp_path, "run", str(hour_file), "--rate-hz", "10000", "--out", str(out))
@@ -78,6 +79,7 @@ def test_an_hour_at_10_khz_is_refused_before_any_work(tmp_path: Path, hour_file:
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_the_limit_is_set_by_the_environment(tmp_path: Path, hour_file: Path) -> None:
     out = tmp_path / "out"
     res = timed_cli(
@@ -88,6 +90,7 @@ def test_the_limit_is_set_by_the_environment(tmp_path: Path, hour_file: Path) ->
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_malformed_limit_is_one_line(tmp_path: Path, hour_file: Path) -> None:
     out = tmp_path / "out"
     res = timed_cli(
@@ -102,15 +105,15 @@ def test_a_malformed_limit_is_one_line(tmp_path: Path, hour_file: Path) -> None:
 
 def _no_jsbsim(monkeypatch: pytest.MonkeyPatch) -> None:
     """Make any trim, restore or closed-loop set-up fail the test."""
-    from aftc_jsb.loop import closed_loop, runner
+    from aftc_jsb.loop import assemble, runner
 
     def forbidden(*_: Any, **__: Any) -> None:
         raise AssertionError("work started before the size was checked")
 
-    monkeypatch.setattr(runner, "ClosedLoop", forbidden)
+    monkeypatch.setattr(runner, "build_loop", forbidden)
     monkeypatch.setattr(runner, "restore", forbidden)
     monkeypatch.setattr(runner, "guard_bounds", forbidden)
-    monkeypatch.setattr(closed_loop, "trim_at_rate", forbidden)
+    monkeypatch.setattr(assemble, "trim_at_rate", forbidden)
 
 
 @pytest.mark.parametrize("plant", ["both", "continuous"])
@@ -137,6 +140,7 @@ def _raw_file(path: Path, text: str) -> Path:
     return path
 
 
+@pytest.mark.slow
 def test_a_scenario_nested_thousands_deep_is_one_line(tmp_path: Path) -> None:
     f = _raw_file(tmp_path / "deep.toml", "name = 'deep'\nx = " + "[" * 5000 + "]" * 5000 + "\n")
     res = timed_cli(tmp_path, "run", str(f), "--out", str(tmp_path / "out"))
@@ -144,12 +148,14 @@ def test_a_scenario_nested_thousands_deep_is_one_line(tmp_path: Path) -> None:
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_scenario_key_of_thousands_of_parts_is_one_line(tmp_path: Path) -> None:
     f = _raw_file(tmp_path / "dotted.toml", "a" + ".a" * 200_000 + " = 1\n")
     res = timed_cli(tmp_path, "check", str(f))
     assert_one_line_refusal(res, "dotted.toml: line 1: a dotted key of more than 32 parts")
 
 
+@pytest.mark.slow
 def test_a_scenario_integer_of_hundreds_of_digits_is_one_line(tmp_path: Path) -> None:
     f = _scenario_file(tmp_path / "big.toml", seed=10**300)
     res = timed_cli(tmp_path, "run", str(f), "--out", str(tmp_path / "out"))
@@ -157,12 +163,14 @@ def test_a_scenario_integer_of_hundreds_of_digits_is_one_line(tmp_path: Path) ->
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_scenario_integer_of_thousands_of_digits_is_one_line(tmp_path: Path) -> None:
     f = _raw_file(tmp_path / "huge.toml", "seed = " + "9" * 5000 + "\n")
     res = timed_cli(tmp_path, "check", str(f))
     assert_one_line_refusal(res, "huge.toml: line 1 (key seed): an integer of thousands of digits")
 
 
+@pytest.mark.slow
 def test_a_scenario_name_of_200000_characters_is_one_line(tmp_path: Path) -> None:
     f = _scenario_file(tmp_path / "long.toml", name="n" * 200_000)
     res = timed_cli(tmp_path, "run", str(f), "--out", str(tmp_path / "out"))
@@ -170,6 +178,7 @@ def test_a_scenario_name_of_200000_characters_is_one_line(tmp_path: Path) -> Non
     assert not (tmp_path / "out").exists()
 
 
+@pytest.mark.slow
 def test_a_scenario_file_past_a_mebibyte_is_refused_unread(tmp_path: Path) -> None:
     f = _raw_file(tmp_path / "big.toml", "# padding\n" * 120_000)
     res = timed_cli(tmp_path, "check", str(f))

@@ -21,7 +21,7 @@ def bundle(shipped_bundle) -> ModelBundle:
     return ModelBundle.open(shipped_bundle)
 
 
-def _states(result, plant: str) -> np.ndarray:  # noqa: ANN001
+def _states(result, plant: str) -> np.ndarray:
     return result.log[[f"{plant}.x_{s}" for s in STATE_NAMES]].to_numpy()
 
 
@@ -50,6 +50,7 @@ def _reference_nominal(bundle: ModelBundle, t: np.ndarray) -> np.ndarray:
     return sol.y.T
 
 
+@pytest.mark.slow
 def test_the_continuous_rung_matches_an_independent_tight_solution(bundle: ModelBundle) -> None:
     res = run(load_scenario("nominal"), plant="continuous", bundle=bundle)
     assert res.terminations == {"continuous": "completed"}
@@ -67,6 +68,7 @@ def test_the_continuous_rung_of_nominal_converges(bundle: ModelBundle) -> None:
     assert np.max(np.abs(X[-1])) < 1e-3 * np.max(np.abs(X[0]))
 
 
+@pytest.mark.slow
 def test_sampled_at_10_khz_is_within_1_percent_of_continuous(bundle: ModelBundle) -> None:
     sc = load_scenario("paper-fig-slow")
     cont = run(sc, plant="continuous", bundle=bundle, rate_hz=120.0)

@@ -10,9 +10,10 @@ import pytest
 from patched_scenarios import patched_scenario
 from scipy.signal import cont2discrete
 
+from aftc_jsb.analysis.run_files import save_run
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
-from aftc_jsb.loop.runner import run, save_run
+from aftc_jsb.loop.runner import run
 from aftc_jsb.plant.envelope import Envelope
 from aftc_jsb.scenario.parse import load_scenario, parse_scenario, scenarios_dir
 
@@ -38,7 +39,7 @@ def test_linear_lqr_equals_the_exact_sampled_data_solution(bundle: ModelBundle) 
     assert worst < 1e-9
 
 
-def test_nominal_converges_on_the_linear_plant_with_bounded_estimates(bundle) -> None:  # noqa: ANN001
+def test_nominal_converges_on_the_linear_plant_with_bounded_estimates(bundle) -> None:
     res = run(load_scenario("nominal"), plant="linear", bundle=bundle)
     X = res.log[[c for c in res.log.columns if c.startswith("linear.x_")]].to_numpy()
     assert res.terminations["linear"] == "completed"
@@ -47,7 +48,7 @@ def test_nominal_converges_on_the_linear_plant_with_bounded_estimates(bundle) ->
         assert np.isfinite(res.log[k]).all() and res.log[k].max() < 10.0
 
 
-def test_fixed_lqr_on_the_6dof_recovers_x0_within_5_percent_in_30_s(bundle) -> None:  # noqa: ANN001
+def test_fixed_lqr_on_the_6dof_recovers_x0_within_5_percent_in_30_s(bundle) -> None:
     res = run(patched_scenario("lqr-baseline", duration_s=30.5), plant="6dof", bundle=bundle)
     X = res.log[[c for c in res.log.columns if c.startswith("6dof.x_")]].to_numpy()
     assert res.terminations["6dof"] == "completed"
@@ -55,7 +56,8 @@ def test_fixed_lqr_on_the_6dof_recovers_x0_within_5_percent_in_30_s(bundle) -> N
     assert np.linalg.norm(X[int(30 / bundle.trim_point.dt)]) < 0.05 * np.linalg.norm(X[0])
 
 
-def test_ground_contact_stops_with_a_complete_log_and_summary(bundle, tmp_path) -> None:  # noqa: ANN001
+@pytest.mark.slow
+def test_ground_contact_stops_with_a_complete_log_and_summary(bundle, tmp_path) -> None:
     sc = patched_scenario("nominal", duration_s=200.0)
     res = run(sc, plant="both", bundle=bundle, envelope=Envelope(min_agl_ft=-1e9))
     assert res.terminations["6dof"].startswith("ground contact")
@@ -70,14 +72,14 @@ def test_ground_contact_stops_with_a_complete_log_and_summary(bundle, tmp_path) 
     assert res.log["6dof.x_dv"].notna().sum() == round(t_stop / bundle.trim_point.dt)
 
 
-def test_overflowing_estimates_stop_the_run_with_the_reason(bundle) -> None:  # noqa: ANN001
+def test_overflowing_estimates_stop_the_run_with_the_reason(bundle) -> None:
     sc = patched_scenario("nominal", law={"r5": 1e9, "r4": 1e9})
     res = run(sc, plant="linear", bundle=bundle)
     assert "exceeded" in res.terminations["linear"] or "diverged" in res.terminations["linear"]
     assert res.log["linear.k5_hat"].notna().sum() > 0
 
 
-def test_faults_reach_the_6dof_and_the_linear_plant_on_the_same_frame(bundle) -> None:  # noqa: ANN001
+def test_faults_reach_the_6dof_and_the_linear_plant_on_the_same_frame(bundle) -> None:
     res = run(patched_scenario("fault-outage", duration_s=16.0), plant="both", bundle=bundle)
     onset = round(15.0 / bundle.trim_point.dt)
     rho = res.log["fault.rho_dc"].to_numpy()
@@ -86,7 +88,7 @@ def test_faults_reach_the_6dof_and_the_linear_plant_on_the_same_frame(bundle) ->
     assert np.abs(res.log["6dof.u_dc"].to_numpy()[onset + 60 :]).max() < 1e-6
 
 
-def test_matched_disturbance_enters_the_6dof_after_the_fault_layer(bundle) -> None:  # noqa: ANN001
+def test_matched_disturbance_enters_the_6dof_after_the_fault_layer(bundle) -> None:
     sc = patched_scenario(
         "nominal", duration_s=2.0, disturbances={"G": ["2.0", "0", "0"]}, law={"kind": "none"}
     )
@@ -94,7 +96,7 @@ def test_matched_disturbance_enters_the_6dof_after_the_fault_layer(bundle) -> No
     assert res.log["6dof.u_de"].iloc[-1] == pytest.approx(2.0, abs=1e-3)
 
 
-def test_a_gain_for_another_trim_is_refused_naming_the_file(bundle, tmp_path) -> None:  # noqa: ANN001
+def test_a_gain_for_another_trim_is_refused_naming_the_file(bundle, tmp_path) -> None:
     import shutil
 
     from aftc_jsb.learning.manifest import write_manifest
@@ -144,11 +146,18 @@ def test_compiled_loop_matches_the_reference_law_classes(bundle: ModelBundle) ->
         x = plant.Phi @ x + plant.Gamma @ uc
 
 
+@pytest.mark.slow
 def test_stock_aircraft_runs_with_faults_on_the_command_path(tmp_path) -> None:
     """F4N (no FCS fault layer, inputs de and dp): eq. 17 is applied on the command path."""
-    from aftc_jsb.pipeline import learn_bundle_gains, trim_and_identify
+    from aftc_jsb.pipeline import (
+        FlightCondition,
+        IdentifySettings,
+        learn_bundle_gains,
+        trim_and_identify,
+    )
 
-    trim_and_identify("F4N", 140.0, -3.5, 2500.0, duration_s=60.0, out=tmp_path)
+    condition = FlightCondition("F4N", 140.0, -3.5, 2500.0)
+    trim_and_identify(condition, IdentifySettings(duration_s=60.0), out=tmp_path)
     learn_bundle_gains(tmp_path, 10 * np.eye(5), [np.eye(2)])
     raw = tomllib.loads((scenarios_dir() / "lqr-baseline.toml").read_text())
     raw["aircraft"] = {
@@ -198,7 +207,7 @@ def test_a_user_law_variant_runs_through_the_same_loop(bundle: ModelBundle) -> N
     """A law of the user's own (here: LQR at half gain) on the ControlLaw interface."""
     from aftc_jsb.loop.law import LqrLaw
 
-    def half_gain(scenario, gains, m):  # noqa: ANN001, ANN202
+    def half_gain(scenario, gains, m):
         return LqrLaw(0.5 * gains.K_t)
 
     res = run(
@@ -227,7 +236,7 @@ def test_a_scenario_whose_trim_condition_disagrees_with_its_bundle_is_refused(
 def test_a_gain_file_of_the_wrong_shape_or_not_finite_is_refused_naming_the_file(
     bundle: ModelBundle,
     tmp_path,
-    K: np.ndarray,  # noqa: ANN001
+    K: np.ndarray,
 ) -> None:
     import shutil
 
@@ -240,3 +249,24 @@ def test_a_gain_file_of_the_wrong_shape_or_not_finite_is_refused_naming_the_file
     gain.write_text(json.dumps(data))
     with pytest.raises(AftcError, match=gain.name):
         run(sc, plant="linear", bundle=ModelBundle.open(copy))
+
+
+def test_run_options_and_keywords_are_one_set_of_settings(bundle: ModelBundle) -> None:
+    """``run``'s keywords are RunOptions' fields and override ``options``' own; a keyword
+    that is none of them, or a setting given positionally, is a TypeError before any work."""
+    from dataclasses import fields
+
+    from aftc_jsb.loop.runner import RunOptions, RunOverrides
+
+    assert RunOverrides.__optional_keys__ == {f.name for f in fields(RunOptions)}
+    sc = patched_scenario("lqr-baseline", duration_s=1.0)
+    by_keyword = run(sc, bundle=bundle, plant="linear", rate_hz=240.0)
+    overridden = run(sc, bundle=bundle, options=RunOptions(plant="6dof", rate_hz=240.0),
+                     plant="linear")  # fmt: skip
+    assert by_keyword.plants == overridden.plants == ("linear",)
+    assert by_keyword.info["rate_hz"] == overridden.info["rate_hz"] == 240.0
+    assert by_keyword.log.equals(overridden.log)
+    with pytest.raises(TypeError, match="plnt"):
+        run(sc, bundle=bundle, plnt="linear")  # type: ignore[call-arg]  # the refusal tested
+    with pytest.raises(TypeError):
+        run(sc, bundle, "linear")  # type: ignore[call-arg, arg-type]  # the refusal tested

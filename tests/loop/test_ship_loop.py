@@ -10,10 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from aftc_jsb.carrier.ship import KT_TO_FPS, closure_fps, true_airspeed_fps
-from aftc_jsb.loop.runner import run, run_and_save
+from aftc_jsb.analysis.run_files import run_and_save
+from aftc_jsb.carrier.ship import closure_fps, true_airspeed_fps
+from aftc_jsb.loop.runner import run
 from aftc_jsb.resources import scenarios_dir
 from aftc_jsb.scenario.parse import load_scenario, parse_scenario
+from aftc_jsb.units import KT_TO_FPS
 
 
 def _raw(name: str = "carrier-nominal") -> dict:
@@ -21,11 +23,11 @@ def _raw(name: str = "carrier-nominal") -> dict:
 
 
 @pytest.fixture(scope="module")
-def nominal():  # noqa: ANN201
+def nominal():
     return run(load_scenario("carrier-nominal"), plant="both", track=True)
 
 
-def test_nominal_approach_traps_on_the_glide_slope(nominal) -> None:  # noqa: ANN001
+def test_nominal_approach_traps_on_the_glide_slope(nominal) -> None:
     sc, landing = nominal.scenario, nominal.landing
     assert nominal.terminations["6dof"].startswith("hook at the deck at t = ")
     assert nominal.terminations["linear"] == "completed"  # the reference flies on
@@ -39,7 +41,7 @@ def test_nominal_approach_traps_on_the_glide_slope(nominal) -> None:  # noqa: AN
     assert landing["hook_ramp_clearance_ft"] > 10.0
 
 
-def test_the_touchdown_time_follows_from_the_closure_speed(nominal) -> None:  # noqa: ANN001
+def test_the_touchdown_time_follows_from_the_closure_speed(nominal) -> None:
     sc = nominal.scenario
     start = nominal.info["ship"]["cg_start_astern_of_touchdown_ft"]
     vt = true_airspeed_fps(sc.speed_kt, sc.altitude_ft)
@@ -47,7 +49,7 @@ def test_the_touchdown_time_follows_from_the_closure_speed(nominal) -> None:  # 
     assert nominal.landing["time_s"] == pytest.approx(t_expected, rel=0.02)  # hook 25 ft aft
 
 
-def test_ship_log_columns_and_trajectory(nominal) -> None:  # noqa: ANN001
+def test_ship_log_columns_and_trajectory(nominal) -> None:
     log = nominal.log
     flown = np.isfinite(log["ship.hook_x_ft"].to_numpy())
     assert flown.sum() == np.isfinite(log["6dof.lat_deg"].to_numpy()).sum()
@@ -69,6 +71,7 @@ def test_same_seed_same_touchdown_other_deck_phase_other() -> None:
     assert c["deck_heave_at_touchdown_ft"] != a["deck_heave_at_touchdown_ft"]
 
 
+@pytest.mark.slow
 def test_a_ramp_strike_is_a_result_with_its_files(tmp_path: Path) -> None:
     raw = _raw()
     raw["law"]["kind"] = "none"  # no control, and the stabilator stuck nose-down 6 s out
@@ -97,6 +100,7 @@ def _read_acmi_states(path: Path) -> tuple[list[float], list[list[float]]]:
     return times, states
 
 
+@pytest.mark.slow
 def test_acmi_file_parses_back_to_the_log(tmp_path: Path) -> None:
     result, paths = run_and_save(load_scenario("carrier-nominal"), tmp_path, plant="6dof",
                                  acmi=True)  # fmt: skip
@@ -123,7 +127,7 @@ def test_the_air_wake_reaches_the_aircraft() -> None:
     raw = _raw("carrier-airwake")
     del raw["ship"]["airwake"]
     calm = parse_scenario(raw)
-    loop = prepare_loop(wake, "6dof")
+    loop = prepare_loop(wake, plant="6dof")
     for k in range(240):
         loop._frame(k)
     sim = loop.six.sim

@@ -19,10 +19,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from patched_scenarios import patched_scenario
 
+from aftc_jsb.analysis.run_files import run_and_save
 from aftc_jsb.cli import main
 from aftc_jsb.errors import AftcError
 from aftc_jsb.loop.law import LqrLaw, NoControl
-from aftc_jsb.loop.runner import run, run_and_save
+from aftc_jsb.loop.runner import run
 from aftc_jsb.loop.wall_clock import WallClock
 from aftc_jsb.scenario.parse import parse_scenario, scenarios_dir
 
@@ -189,6 +190,7 @@ def test_a_law_file_that_fails_to_load_is_one_line_exit_2(
     assert_refused(rc, err, (f"{bad}:law", cause), out)
 
 
+@pytest.mark.slow
 def test_a_law_file_calling_sys_exit_at_import_is_one_line_exit_2(
     tmp_path: Path, short: Path
 ) -> None:
@@ -247,9 +249,11 @@ def test_python_callers_get_an_aftc_error_before_any_flight(
     ("factory", "termination"),
     [
         ("zero", "law raised ZeroDivisionError at t = 0.250 s: division by zero"),
-        ("exits", "law raised SystemExit at t = 0.250 s: 3"),
-        ("short", "law returned 2 values at t = 0.000 s, expected 3"),
-        ("nan", "law returned non-finite u at t = 0.250 s"),
+        pytest.param("exits", "law raised SystemExit at t = 0.250 s: 3", marks=pytest.mark.slow),
+        pytest.param(
+            "short", "law returned 2 values at t = 0.000 s, expected 3", marks=pytest.mark.slow
+        ),
+        pytest.param("nan", "law returned non-finite u at t = 0.250 s", marks=pytest.mark.slow),
     ],
 )
 def test_a_law_failing_mid_run_ends_its_plant_by_name_exit_1(
@@ -275,6 +279,7 @@ class _Interrupting(LqrLaw):
         return super().compute(t, x, out)
 
 
+@pytest.mark.slow
 def test_keyboard_interrupt_in_the_law_still_means_interrupted(tmp_path: Path) -> None:
     sc = patched_scenario("nominal", duration_s=1.0)
     out = tmp_path / "o"
@@ -287,6 +292,7 @@ def test_keyboard_interrupt_in_the_law_still_means_interrupted(tmp_path: Path) -
 # --- 3. the wall-clock limit -------------------------------------------------------------------
 
 
+@pytest.mark.slow
 def test_a_law_that_hangs_is_ended_by_timeout_s_exit_1(
     tmp_path: Path, short: Path, laws: Path
 ) -> None:
@@ -310,6 +316,7 @@ class _Sleeping(LqrLaw):
         return super().compute(t, x, out)
 
 
+@pytest.mark.slow
 def test_the_scenario_key_ends_a_sleeping_law(tmp_path: Path) -> None:
     sc = patched_scenario("nominal", duration_s=2.0, timeout_s=0.5)
     t0 = time.perf_counter()
@@ -410,6 +417,7 @@ def _expected(how: str, k: int, size: int) -> str:
     return f"law returned non-finite u at t = {t} s"
 
 
+@pytest.mark.slow
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     how=st.sampled_from(["raise", "advance", "shape", "nan", "inf"]),

@@ -13,7 +13,7 @@ from aftc_jsb.plant.trim import restore
 from aftc_jsb.resources import bundle_dir
 
 
-def shipped_bundle_dir(aircraft: str):  # noqa: ANN201
+def shipped_bundle_dir(aircraft: str):
     return bundle_dir(aircraft)
 
 

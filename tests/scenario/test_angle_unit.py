@@ -12,7 +12,7 @@ from aftc_jsb.errors import AftcError
 from aftc_jsb.scenario.parse import load_scenario, parse_scenario, scenarios_dir
 
 
-def _g(sc, x: list[float]) -> float:  # noqa: ANN001
+def _g(sc, x: list[float]) -> float:
     out = np.zeros(3)
     sc.disturbance.evaluate(0.0, np.array(x, dtype=float), out)
     return float(out[0])
@@ -31,4 +31,12 @@ def test_an_unknown_angle_unit_is_refused() -> None:
     raw = tomllib.loads((scenarios_dir() / "paper-fig.toml").read_text())
     raw["disturbances"]["G_angle_unit"] = "grad"
     with pytest.raises(AftcError, match="G_angle_unit"):
+        parse_scenario(raw)
+
+
+def test_radians_without_g_is_refused() -> None:
+    raw = tomllib.loads((scenarios_dir() / "paper-fig.toml").read_text())
+    del raw["disturbances"]["G"]
+    raw["disturbances"]["G_angle_unit"] = "rad"
+    with pytest.raises(AftcError, match="G_angle_unit.*without G"):
         parse_scenario(raw)

@@ -179,6 +179,7 @@ def _refused_for_its_constant(source: str, variables: tuple[str, ...]) -> None:
         Expression.parse(source, variables, "G[0]")
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(st.lists(trees, min_size=1, max_size=3), states)
 def test_random_expressions_match_the_reference(forest: list[Tree], values: list[float]) -> None:
@@ -197,6 +198,7 @@ def test_random_expressions_match_the_reference(forest: list[Tree], values: list
     np.testing.assert_array_equal(packed, want, err_msg=str(sources))
 
 
+@pytest.mark.slow
 @SETTINGS
 @given(trees, st.floats(allow_nan=True, allow_infinity=True))
 def test_expressions_of_t_match_the_reference(tree: Tree, t: float) -> None:

@@ -137,6 +137,7 @@ adversarial_forms = st.one_of(
 )
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.one_of(random_expressions, adversarial_forms))
 def test_any_expression_parses_or_is_refused_within_100_ms(source: str) -> None:
@@ -190,6 +191,7 @@ def test_check_and_run_agree(G0: str, tmp_path: Path) -> None:
     assert checked == ran
 
 
+@pytest.mark.slow
 def test_refusals_through_the_cli_are_one_line_exit_2(tmp_path: Path) -> None:
     for i, G0 in enumerate(("9**9**9", "-" * 5000 + "x1", "+".join(["x1"] * 100_000))):
         path = tmp_path / f"s{i}.toml"

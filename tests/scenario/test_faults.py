@@ -13,7 +13,7 @@ from aftc_jsb.scenario.faults import ActuatorFault, FaultSet, FcsFaultLayer, Stu
 INPUTS = ("de", "dc", "dp")
 
 
-def fly(point: TrimPoint, faults: FaultSet, commands, frames: int):  # noqa: ANN001, ANN201
+def fly(point: TrimPoint, faults: FaultSet, commands, frames: int):
     """Run the 6-DOF with a fault set and a command sequence; return applied u per frame."""
     sim = restore(point)
     coords = paper_coordinates(point)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.learning.augmented import DEFAULT_Z_WEIGHT
+from aftc_jsb.learning.weights import DEFAULT_Z_WEIGHT
 from aftc_jsb.scenario.parse import load_scenario, parse_scenario, scenarios_dir
 
 

@@ -263,6 +263,7 @@ def test_malformed_scenarios_give_only_clean_errors(section: str, value: object)
     assert any(n in msg for n in needles), f"{section} = {value!r}: {msg!r} names none of {needles}"
 
 
+@pytest.mark.slow
 def test_check_cli_exit_codes(tmp_path) -> None:
     bad = tmp_path / "bad.toml"
     bad.write_text("[law]\neps = -1\n")
@@ -332,6 +333,7 @@ def test_messages_name_the_real_cause(patch: dict, needle: str) -> None:
     assert needle in str(err.value) and "\n" not in str(err.value)
 
 
+@pytest.mark.slow
 def test_a_bad_stuck_table_through_the_cli_is_one_line_exit_2(tmp_path) -> None:
     bad = tmp_path / "stuck.toml"
     bad.write_text(

@@ -9,8 +9,14 @@ import pytest
 
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import build_learning_data
+from aftc_jsb.learning.settings import DataOptions
 from aftc_jsb.learning.synthetic import approach_aircraft, multisine, zoh_simulate
-from aftc_jsb.pipeline import collect_streams, trim_and_identify
+from aftc_jsb.pipeline import (
+    FlightCondition,
+    IdentifySettings,
+    collect_streams,
+    trim_and_identify,
+)
 from aftc_jsb.plant.linearize import jacobian
 from aftc_jsb.plant.trim import trim
 from aftc_jsb.sysid.episodes import plan_episodes
@@ -22,11 +28,11 @@ DT = 1.0 / 120.0
 
 
 @pytest.fixture(scope="module")
-def episodic(cvf_trim):  # noqa: ANN001, ANN201
+def episodic(cvf_trim):
     return collect_streams(cvf_trim, jacobian(cvf_trim), 30.0, 10.0, seed=3)
 
 
-def test_episodes_restart_from_the_trim_point_with_their_own_seed(episodic) -> None:  # noqa: ANN001
+def test_episodes_restart_from_the_trim_point_with_their_own_seed(episodic) -> None:
     ep = episodic.episodes()
     assert sorted(set(ep.tolist())) == [0, 1, 2]
     meta = episodic.metadata["episodes"]
@@ -40,7 +46,7 @@ def test_episodes_restart_from_the_trim_point_with_their_own_seed(episodic) -> N
     assert low > -160.0 and high <= 1.0  # 10 s episodes stay within about 150 ft
 
 
-def test_inputs_are_delayed_within_each_episode(episodic) -> None:  # noqa: ANN001
+def test_inputs_are_delayed_within_each_episode(episodic) -> None:
     _, _, U = episodic.arrays()
     ep = episodic.episodes()
     for i in range(3):
@@ -50,7 +56,7 @@ def test_inputs_are_delayed_within_each_episode(episodic) -> None:  # noqa: ANN0
 def test_episode_column_round_trips_and_old_streams_are_one_episode(
     episodic,
     tmp_path,
-    shipped_bundle,  # noqa: ANN001
+    shipped_bundle,
 ) -> None:
     back = load(save(episodic, tmp_path / "s"))
     assert np.array_equal(back.episodes(), episodic.episodes())
@@ -94,23 +100,25 @@ def test_identification_skips_episode_boundaries() -> None:
 def test_a_learning_interval_never_spans_two_episodes() -> None:
     _, _, X, U, ep = _episodes(3, 900)
     t = np.concatenate([np.arange(900) * DT] * 3)  # time restarts in each episode
-    kw = {"interval_frames": 48, "window": "smooth", "quadrature": "trapezoid"}
-    whole = build_learning_data(t, X, U, episodes=ep, **kw)
-    parts = [build_learning_data(t[ep == i], X[ep == i], U[ep == i], **kw) for i in range(3)]
+    kw = DataOptions(interval_frames=48, window="smooth", quadrature="trapezoid")
+    whole = build_learning_data(t, X, U, kw, episodes=ep)
+    parts = [build_learning_data(t[ep == i], X[ep == i], U[ep == i], kw) for i in range(3)]
     assert whole.n_intervals == sum(p.n_intervals for p in parts)
     assert np.allclose(whole.dxx, np.vstack([p.dxx for p in parts]), rtol=0, atol=1e-12)
     assert np.allclose(whole.ixx, np.concatenate([p.ixx for p in parts]), rtol=0, atol=1e-12)
-    box = build_learning_data(t, X, U, episodes=ep, interval_frames=60)
+    box = build_learning_data(t, X, U, DataOptions(interval_frames=60), episodes=ep)
     assert box.n_intervals == sum((900 - 2 - 60) // 60 + 1 for _ in range(3))
     with pytest.raises(AftcError, match="increase strictly"):
-        build_learning_data(t, X, U, interval_frames=60)
+        build_learning_data(t, X, U, DataOptions(interval_frames=60))
 
 
 def test_an_unflyable_condition_is_refused_before_flying(tmp_path) -> None:
     start = time.perf_counter()
     with pytest.raises(AftcError, match=r"predicted ground contact\) at t = \d"):
         trim_and_identify(
-            "cvf", altitude_ft=1000.0, duration_s=120.0, out=tmp_path / "b", episode_s=None
+            FlightCondition("cvf", altitude_ft=1000.0),
+            IdentifySettings(duration_s=120.0, episode_s=None),
+            out=tmp_path / "b",
         )
     assert time.perf_counter() - start < 1.0
     assert not (tmp_path / "b").exists()
@@ -122,6 +130,7 @@ def test_short_episodes_make_a_low_condition_flyable() -> None:
     assert streams.termination == "completed" and streams.episodes().max() == 1
 
 
+@pytest.mark.slow
 def test_multi_episode_exact_zoh_learns_k_to_1e_8() -> None:
     from aftc_jsb.learning import learn, model_based_gain, relative_gain_error
 
@@ -135,11 +144,11 @@ def test_multi_episode_exact_zoh_learns_k_to_1e_8() -> None:
     X, U, ep = np.vstack(Xs), np.vstack(Us), np.repeat(np.arange(6), 2400)
     t = np.concatenate([np.arange(2400) * DT] * 6)
     Q = 10 * np.eye(5)
-    data = build_learning_data(t, X, U, episodes=ep, interval_frames=60)
+    data = build_learning_data(t, X, U, DataOptions(interval_frames=60), episodes=ep)
     for R, tol in ((np.eye(3), 1e-8), (0.01 * np.eye(3), 1e-7)):
         err = relative_gain_error(learn(data, Q, R).K, model_based_gain(A, B, Q, R)[0])
         assert err < tol, (R[0, 0], err)
-    joined = build_learning_data(np.arange(t.size) * DT, X, U, interval_frames=60)
+    joined = build_learning_data(np.arange(t.size) * DT, X, U, DataOptions(interval_frames=60))
     K_ref = model_based_gain(A, B, Q, np.eye(3))[0]
     try:
         err = relative_gain_error(learn(joined, Q, np.eye(3)).K, K_ref)
@@ -148,7 +157,8 @@ def test_multi_episode_exact_zoh_learns_k_to_1e_8() -> None:
     assert err > 1e-6  # intervals across the jumps between episodes spoil it
 
 
-def test_identify_cli_refuses_an_unflyable_condition_before_flying(tmp_path) -> None:  # noqa: ANN001
+@pytest.mark.slow
+def test_identify_cli_refuses_an_unflyable_condition_before_flying(tmp_path) -> None:
     import subprocess
     import sys
 

@@ -9,8 +9,9 @@ import pytest
 import scipy.linalg as sla
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.paper import Channels
 from aftc_jsb.sysid.excitation import MultisineSpec, generate
-from aftc_jsb.sysid.identify import IdentifiedModel, identify, zoh_discretize
+from aftc_jsb.sysid.identify import FitSettings, IdentifiedModel, identify, zoh_discretize
 
 DT = 1.0 / 120.0
 N = 7200  # 60 s
@@ -108,10 +109,10 @@ def test_exact_recovery_closed_loop(excitation: np.ndarray) -> None:
 def test_integral_method_is_close_and_no_affine_is_exact(excitation: np.ndarray) -> None:
     A, B = _approach()
     X, U = _simulate(A, B, excitation)
-    approx = identify(X, U, DT, method="integral")
+    approx = identify(X, U, DT, FitSettings(method="integral"))
     assert approx.method == "integral"
     assert _rel(approx.A, A) < 1e-3 and _rel(approx.B, B) < 1e-3
-    plain = identify(X, U, DT, affine=False)
+    plain = identify(X, U, DT, FitSettings(affine=False))
     assert plain.n_params == 8 and not plain.affine
     assert _rel(plain.A, A) < 1e-6 and _rel(plain.B, B) < 1e-6
 
@@ -163,7 +164,7 @@ def test_too_short_record_is_refused(excitation: np.ndarray) -> None:
     with pytest.raises(AftcError, match=r"record too short: 59 transitions.*rank \d+ \(needed 9\)"):
         identify(X, U, DT)
     with pytest.raises(AftcError, match=r"rank 5 \(needed 9\)"):
-        identify(X[:6], U[:6], DT, samples_per_parameter=0)
+        identify(X[:6], U[:6], DT, FitSettings(samples_per_parameter=0))
 
 
 def test_bad_streams_are_refused(excitation: np.ndarray) -> None:
@@ -182,9 +183,9 @@ def test_bad_streams_are_refused(excitation: np.ndarray) -> None:
     with pytest.raises(AftcError, match=r"U must be \(N, m\)"):
         identify(X, U[:, 0], DT)
     with pytest.raises(AftcError, match="state_names"):
-        identify(X, U, DT, state_names=["a", "b"])
+        identify(X, U, DT, channels=Channels(state_names=["a", "b"]))
     with pytest.raises(AftcError, match="method"):
-        identify(X, U, DT, method="subspace")
+        identify(X, U, DT, FitSettings(method="subspace"))
     with pytest.raises(AftcError, match="dt"):
         identify(X, U, -DT)
 
@@ -193,7 +194,7 @@ def test_generic_sizes_and_names(excitation: np.ndarray) -> None:
     A, B = _random_stable(3)
     B = B[:, :2]
     X, U = _simulate(A, B, excitation[:, [0, 2]])
-    model = identify(X, U, DT, input_names=["de", "dp"], units={"dv": "kt"})
+    model = identify(X, U, DT, channels=Channels(input_names=["de", "dp"], units={"dv": "kt"}))
     assert model.input_names == ("de", "dp") and model.units["dv"] == "kt"
     assert _rel(model.B, B) < 1e-6
     A3, B3 = A[:3, :3] - np.eye(3), B[:3]

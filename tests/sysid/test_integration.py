@@ -8,8 +8,9 @@ import pytest
 
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning import build_learning_data, learn, model_based_gain, relative_gain_error
+from aftc_jsb.learning.settings import learner_options
 from aftc_jsb.learning.synthetic import approach_aircraft, multisine, rules_simulate
-from aftc_jsb.pipeline import _learner_settings, approach_excitation, behaviour_gain, fit_streams
+from aftc_jsb.pipeline import approach_excitation, behaviour_gain, fit_streams
 from aftc_jsb.plant.linearize import LinearModel
 from aftc_jsb.plant.trim import restore
 from aftc_jsb.sysid.excitation import generate
@@ -21,7 +22,7 @@ DT = 1.0 / 120.0
 Q10 = 10.0 * np.eye(5)
 
 
-def _rules_data(count: int = 4, frames: int = 2400):  # noqa: ANN202
+def _rules_data(count: int = 4, frames: int = 2400):
     A, B = approach_aircraft()
     Xs, Us = [], []
     for i in range(count):
@@ -37,7 +38,7 @@ def _imposed(A: np.ndarray, B: np.ndarray) -> dict[int, tuple[np.ndarray, np.nda
     return {3: (A[3], B[3]), 4: (A[4], B[4])}
 
 
-def test_the_default_scheme_is_what_jsbsim_runs(cvf_trim) -> None:  # noqa: ANN001
+def test_the_default_scheme_is_what_jsbsim_runs(cvf_trim) -> None:
     sim = restore(cvf_trim)
     assert IntegratorScheme(**sim.integrators()) == IntegratorScheme()
     sim.set("simulation/integrator/rate/translational", 4.0)
@@ -63,7 +64,7 @@ def test_one_step_prediction_reproduces_the_rules() -> None:
     assert np.abs(pred2 - nxt).max() > 1e-7
 
 
-def test_the_learner_streams_bring_k_back_to_the_riccati_gain(shipped_bundle) -> None:  # noqa: ANN001
+def test_the_learner_streams_bring_k_back_to_the_riccati_gain(shipped_bundle) -> None:
     jac = LinearModel.load_json(shipped_bundle / "linear_model_jacobian.json")
     A, B = jac.a, jac.b  # cvf: the rules move the learned K_t by 4 % here
     Kb = behaviour_gain(jac)
@@ -81,7 +82,7 @@ def test_the_learner_streams_bring_k_back_to_the_riccati_gain(shipped_bundle) ->
         "as logged": (X, U),
         "re-expressed": learner_streams(X, U, IntegratorScheme(), ep),
     }.items():
-        data = build_learning_data(t, XX, UU, **_learner_settings(DT), episodes=ep)
+        data = build_learning_data(t, XX, UU, learner_options(DT), episodes=ep)
         errors[label] = relative_gain_error(learn(data, Q10, np.eye(3)).K, K_ref)
     assert errors["re-expressed"] < 0.005 and errors["as logged"] > 0.02, errors
 
@@ -93,7 +94,7 @@ def test_unsupported_rules_are_refused_by_name() -> None:
         IntegratorScheme(translational_rate=7).weights("translational_rate")
 
 
-def test_6dof_streams_fitted_through_the_rules_match_the_jacobian(shipped_bundle) -> None:  # noqa: ANN001
+def test_6dof_streams_fitted_through_the_rules_match_the_jacobian(shipped_bundle) -> None:
     streams = load(shipped_bundle / "streams")
     jac = LinearModel.load_json(shipped_bundle / "linear_model_jacobian.json")
     from aftc_jsb.plant.trim import TrimPoint
@@ -110,7 +111,7 @@ def test_6dof_streams_fitted_through_the_rules_match_the_jacobian(shipped_bundle
     assert abs(zoh.B[1, 0] / jac.b[1, 0] - 1.0) > 0.15
 
 
-def test_thrust_equivalent_throttle_is_linear_in_jsbsim_thrust(cvf_trim) -> None:  # noqa: ANN001
+def test_thrust_equivalent_throttle_is_linear_in_jsbsim_thrust(cvf_trim) -> None:
     ratios: dict[str, list[float]] = {"thrust-equivalent": [], "lever": []}
     for step in (5.0, -5.0):
         E = np.zeros((61, 3))
@@ -127,7 +128,7 @@ def test_thrust_equivalent_throttle_is_linear_in_jsbsim_thrust(cvf_trim) -> None
 @pytest.mark.parametrize("r", [1.0, 0.01])
 def test_the_shipped_k_t_is_within_1_percent_of_the_jacobians_riccati_gain(
     r, shipped_bundle
-) -> None:  # noqa: ANN001
+) -> None:
     from aftc_jsb.learning.bundle import ModelBundle
 
     bundle = ModelBundle.open(shipped_bundle)

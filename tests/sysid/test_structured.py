@@ -15,11 +15,11 @@ DT = 1.0 / 120.0
 
 
 @pytest.fixture(scope="module")
-def cvf_jacobian(cvf_trim):  # noqa: ANN001, ANN201
+def cvf_jacobian(cvf_trim):
     return jacobian(cvf_trim)
 
 
-def test_kinematic_rows_match_the_jacobian(cvf_trim, cvf_jacobian) -> None:  # noqa: ANN001
+def test_kinematic_rows_match_the_jacobian(cvf_trim, cvf_jacobian) -> None:
     rows = kinematic_rows(paper_coordinates(cvf_trim).vt0_mps, cvf_trim.gamma_deg)
     for i, (a_row, b_row) in rows.items():
         assert np.allclose(a_row, cvf_jacobian.a[i], rtol=1e-3, atol=1e-5), i
@@ -27,7 +27,7 @@ def test_kinematic_rows_match_the_jacobian(cvf_trim, cvf_jacobian) -> None:  # n
     assert rows[4][0][1] < 0.0 < rows[4][0][3]  # dh' = V/cos(gamma0) (dtheta - dalpha)
 
 
-def _episodes(A: np.ndarray, B: np.ndarray, count: int = 4, frames: int = 1500):  # noqa: ANN202
+def _episodes(A: np.ndarray, B: np.ndarray, count: int = 4, frames: int = 1500):
     Xs, Us = [], []
     for i in range(count):
         E = multisine(frames, B.shape[1], DT, seed=10 + i, wmin=0.05, amp=0.5)
@@ -38,7 +38,7 @@ def _episodes(A: np.ndarray, B: np.ndarray, count: int = 4, frames: int = 1500):
     return np.vstack(Xs), np.vstack(Us), np.repeat(np.arange(count), frames)
 
 
-def test_multi_episode_exact_zoh_gives_a_and_b_to_1e_10(cvf_trim, cvf_jacobian) -> None:  # noqa: ANN001
+def test_multi_episode_exact_zoh_gives_a_and_b_to_1e_10(cvf_trim, cvf_jacobian) -> None:
     A, B = cvf_jacobian.a.copy(), cvf_jacobian.b.copy()
     rows = kinematic_rows(paper_coordinates(cvf_trim).vt0_mps, cvf_trim.gamma_deg)
     for i, (a_row, b_row) in rows.items():
@@ -55,7 +55,7 @@ def test_multi_episode_exact_zoh_gives_a_and_b_to_1e_10(cvf_trim, cvf_jacobian) 
     assert len(report["eigenvalues_95ci"]) == 5
 
 
-def test_imposed_rows_stay_exact_on_noisy_data_and_intervals_cover(cvf_trim, cvf_jacobian) -> None:  # noqa: ANN001
+def test_imposed_rows_stay_exact_on_noisy_data_and_intervals_cover(cvf_trim, cvf_jacobian) -> None:
     A, B = cvf_jacobian.a.copy(), cvf_jacobian.b.copy()
     rows = kinematic_rows(paper_coordinates(cvf_trim).vt0_mps, cvf_trim.gamma_deg)
     for i, (a_row, b_row) in rows.items():
