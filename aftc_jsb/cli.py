@@ -137,11 +137,11 @@ def cmd_run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario).with_timeout(args.timeout_s)  # before heavy imports
     _check_run_size(args, scenario)  # before the loop's modules load: refused in under a second
+    law = load_law_factory(args.law) if args.law else None  # the file read, not yet called
     from aftc_jsb.analysis.run_files import RUN_FILES, run_and_save
     from aftc_jsb.loop.runner import check_acmi
 
     check_acmi(args.plant, args.acmi)
-    law = load_law_factory(args.law) if args.law else None
     prepare_output_dir(args.out, files=RUN_FILES)
     bundle = None
     if args.models:

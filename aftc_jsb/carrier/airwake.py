@@ -378,14 +378,18 @@ def _v1_output(state, V: float) -> float:
 
 
 @njit(cache=True)
-def airwake_step(
-    X_ft, V_fps, wod_fps, t, dt, theta_s_rad, omega_s, phase_rad, noise_row, flags, state, out
-) -> None:
+def airwake_step(at, deck_pitch, t, dt, noise_row, flags, state, out) -> None:
     """Advance every random filter one frame of dt from time t; out[0:3] = (u, v, w) ft/s.
 
-    Landing-axis frame, air velocity: u > 0 tailwind, w > 0 down (module docstring). The
-    filters' parameters are those at this frame's X, V and V_wod. No allocation.
+    ``at = (X_ft, V_fps, wod_fps)``: where the aircraft is (the specification's X, from the
+    ship's pitch axis, + forward), its true airspeed and the wind over the deck;
+    ``deck_pitch = (theta_s_rad, omega_s, phase_rad)``: the deck's pitch motion, which the
+    periodic component follows. Landing-axis frame, air velocity: u > 0 tailwind, w > 0 down
+    (module docstring). The filters' parameters are those at this frame's X, V and V_wod. No
+    allocation.
     """
+    X_ft, V_fps, wod_fps = at
+    theta_s_rad, omega_s, phase_rad = deck_pitch
     V = max(V_fps, MIN_SPEED_FPS)
     wod = max(wod_fps, 0.0)
     u = 0.0

@@ -121,8 +121,9 @@ def carrier_frame(k: int, t: float, dt: float, io: Record, ship: ShipTables) -> 
     if flags:
         X = cs[CS_CG_X] - SH[SH_PITCH_X_FT]  # the spec's X: from the pitch axis, + forward
         noise, state = cs[TB_NOISE:TB_SIZE], SV[SV_STATE:SV_SIZE]
-        airwake_step(X, raw[RAW_VT], SH[SH_WOD_FPS], t, dt, AP[AP_THETA_S], AP[AP_OMEGA_S],
-                     AP[AP_PHASE], noise, flags, state, wind)  # fmt: skip
+        at = (X, raw[RAW_VT], SH[SH_WOD_FPS])
+        deck_pitch = (AP[AP_THETA_S], AP[AP_OMEGA_S], AP[AP_PHASE])
+        airwake_step(at, deck_pitch, t, dt, noise, flags, state, wind)
         n, e, d = wind_ned(wind[0], wind[1], wind[2], COURSE_RAD)
         wind[0], wind[1], wind[2] = n, e, d
     for i in range(3):

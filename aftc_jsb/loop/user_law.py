@@ -19,13 +19,15 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.loop.law import ControlLaw
 from aftc_jsb.loop.wall_clock import WALL_CLOCK_WORDS
+
+if TYPE_CHECKING:  # imported where a law is checked: loading a file needs no compiler
+    from aftc_jsb.loop.law import ControlLaw
 
 LAW_FAILURE_WORDS = ("law raised ", "law returned ")  # how a law failure's termination starts
 MESSAGE_MAX = 300  # characters of an exception's message kept in a termination
@@ -201,6 +203,8 @@ def _call_factory(
 
 def _checked_law(law: Any, m: int, where: str) -> ControlLaw:
     """``law`` if it is a ControlLaw with callable compute and advance for m inputs."""
+    from aftc_jsb.loop.law import ControlLaw
+
     if law is None:
         raise AftcError(f"{where}: the factory returned None, not a ControlLaw (a missing return?)")
     if not isinstance(law, ControlLaw):

@@ -25,7 +25,8 @@ def _run(X, V_fps, wod, dt, flags, noise, theta, omega, phase, state):
     out = np.zeros(3)
     for k in range(n):
         x = X[k] if X.shape[0] == n else X[0]
-        aw.airwake_step(x, V_fps, wod, k * dt, dt, theta, omega, phase, noise[k], flags, state, out)
+        at, deck_pitch = (x, V_fps, wod), (theta, omega, phase)
+        aw.airwake_step(at, deck_pitch, k * dt, dt, noise[k], flags, state, out)
         y[k, 0] = out[0]
         y[k, 1] = out[1]
         y[k, 2] = out[2]
