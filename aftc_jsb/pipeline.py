@@ -8,10 +8,10 @@ folder (see :mod:`aftc_jsb.learning.bundle`).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import scipy.linalg as sla
@@ -44,7 +44,7 @@ from aftc_jsb.sysid.streams import PARQUET_RECORD, Streams, check_length, collec
 from aftc_jsb.sysid.streams import load as load_streams
 from aftc_jsb.sysid.streams import save as save_streams
 from aftc_jsb.sysid.structured import StructuredFit, identify_through_integrators, kinematic_rows
-from aftc_jsb.validate import settings_from_dict
+from aftc_jsb.validate import SettingsRecord
 
 # Behaviour policy during data collection: a mild LQR on the Jacobian keeps the near-zero
 # height mode and the phugoid bounded; off-policy learning allows any behaviour policy.
@@ -116,7 +116,7 @@ def behaviour_gain(model: LinearModel) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class FlightCondition:
+class FlightCondition(SettingsRecord):
     """Where the aircraft is trimmed, linearised and identified.
 
     Parameters
@@ -143,19 +143,11 @@ class FlightCondition:
     path_gamma_deg: float | None = None
     path_speed_mps: float = 0.0
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON dict of every field."""
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, raw: Mapping[str, Any]) -> FlightCondition:
-        """Inverse of :meth:`to_dict`; missing fields take their defaults, unknown ones are
-        refused."""
-        return settings_from_dict(cls, raw, "flight condition")
+    WHAT: ClassVar[str] = "flight condition"  # how a refusal of its table names it
 
 
 @dataclass(frozen=True)
-class IdentifySettings:
+class IdentifySettings(SettingsRecord):
     """How the identification streams are flown and fitted.
 
     Parameters
@@ -178,15 +170,7 @@ class IdentifySettings:
     seed: int = 0
     structured: bool = True
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON dict of every field."""
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, raw: Mapping[str, Any]) -> IdentifySettings:
-        """Inverse of :meth:`to_dict`; missing fields take their defaults, unknown ones are
-        refused."""
-        return settings_from_dict(cls, raw, "identify settings")
+    WHAT: ClassVar[str] = "identify settings"  # how a refusal of its table names it
 
 
 def trim_and_identify(

@@ -8,7 +8,7 @@ import numbers
 import tomllib
 from collections.abc import Iterable, Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import TYPE_CHECKING, Any, ClassVar, Self, TypeVar
 
 import numpy as np
 
@@ -64,6 +64,33 @@ def settings_from_dict(cls: type[Settings], raw: Any, what: str) -> Settings:
         raise AftcError(f"{what} must be a table, got {type(raw).__name__}")
     check_keys(what, raw, [f.name for f in dataclasses.fields(cls)])
     return cls(**raw)
+
+
+class SettingsRecord:
+    """A frozen settings dataclass as plain JSON and back: inherit it and name the table in
+    ``WHAT`` (how a refusal names it).
+
+    Examples
+    --------
+    >>> @dataclasses.dataclass(frozen=True)
+    ... class Window(SettingsRecord):
+    ...     WHAT: ClassVar[str] = "window"
+    ...     width_s: float = 1.0
+    >>> Window.from_dict(Window(2.0).to_dict())
+    Window(width_s=2.0)
+    """
+
+    WHAT: ClassVar[str] = "settings"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-JSON dict of every field."""
+        return dataclasses.asdict(self)  # type: ignore[call-overload]  # a dataclass subclass
+
+    @classmethod
+    def from_dict(cls, raw: Mapping[str, Any]) -> Self:
+        """Inverse of :meth:`to_dict`; missing fields take their defaults, unknown ones are
+        refused."""
+        return settings_from_dict(cls, raw, cls.WHAT)  # type: ignore[type-var]  # as above
 
 
 def require_keys(where: str, given: Mapping[str, Any], required: Iterable[str]) -> None:

@@ -8,10 +8,10 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 from aftc_jsb.errors import AftcError
-from aftc_jsb.validate import check_keys, finite, integer, positive, settings_from_dict
+from aftc_jsb.validate import SettingsRecord, check_keys, finite, integer, positive
 
 METHODS = ("vi", "pi")
 QUADRATURES = ("corrected", "trapezoid")  # of the learning integrals (DataOptions)
@@ -123,7 +123,7 @@ def check_method(method: Any) -> str:
 
 
 @dataclass(frozen=True)
-class DataOptions:
+class DataOptions(SettingsRecord):
     """How the learning data of (19)-(21) are built from streams (``build_learning_data``).
 
     Parameters
@@ -171,15 +171,7 @@ class DataOptions:
             if getattr(self, f.name) != getattr(default, f.name)
         }
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON dict of every field."""
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, raw: Mapping[str, Any]) -> DataOptions:
-        """Inverse of :meth:`to_dict`; missing fields take their defaults, unknown ones are
-        refused."""
-        return settings_from_dict(cls, raw, "learning data options")
+    WHAT: ClassVar[str] = "learning data options"  # how a refusal of its table names it
 
 
 # Learner settings measured best on cvf streams (benchmarks/bench_learning_6dof.py): a smooth

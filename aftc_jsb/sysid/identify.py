@@ -19,12 +19,11 @@ the right singular vector of the smallest singular value), with the rank and con
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import scipy.linalg as sla
@@ -33,7 +32,7 @@ from aftc_jsb.errors import AftcError
 from aftc_jsb.paper import INPUT_NAMES, STATE_NAMES, UNITS, Channels
 from aftc_jsb.plant.linear_plant import zoh as zoh_discretize
 from aftc_jsb.sysid.modes import sorted_eigenvalues
-from aftc_jsb.validate import positive, require_keys, settings_from_dict
+from aftc_jsb.validate import SettingsRecord, positive, require_keys
 
 PAPER_STATE_NAMES = STATE_NAMES
 PAPER_INPUT_NAMES = INPUT_NAMES
@@ -400,7 +399,7 @@ def residual_stats(res: np.ndarray, inc: np.ndarray) -> tuple[tuple[float, ...],
 
 
 @dataclass(frozen=True)
-class FitSettings:
+class FitSettings(SettingsRecord):
     """How :func:`identify` fits, and the excitation it demands of the data (module doc).
 
     Parameters
@@ -423,15 +422,7 @@ class FitSettings:
     samples_per_parameter: int = SAMPLES_PER_PARAMETER
     rms_floor: float = RMS_FLOOR
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON dict of every field."""
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, raw: Mapping[str, Any]) -> FitSettings:
-        """Inverse of :meth:`to_dict`; missing fields take their defaults, unknown ones are
-        refused."""
-        return settings_from_dict(cls, raw, "fit settings")
+    WHAT: ClassVar[str] = "fit settings"  # how a refusal of its table names it
 
 
 def identify(

@@ -5,14 +5,13 @@ and its dispersion figure (:mod:`.landing`)."""
 from __future__ import annotations
 
 import copy
-import dataclasses
 import json
 import os
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import pandas as pd
 
@@ -45,7 +44,7 @@ from aftc_jsb.experiments.campaign.spec import (
 from aftc_jsb.experiments.campaign.table import build_table, has_ship
 from aftc_jsb.interrupts import Interrupted
 from aftc_jsb.progress import progress as progress_bar
-from aftc_jsb.validate import settings_from_dict
+from aftc_jsb.validate import SettingsRecord
 
 
 class RunProgress:
@@ -144,7 +143,7 @@ def _campaign(
 
 
 @dataclass(frozen=True)
-class CampaignSettings:
+class CampaignSettings(SettingsRecord):
     """How a campaign runs and what it keeps, besides its spec, its folder and a Dask cluster.
 
     Parameters
@@ -180,15 +179,7 @@ class CampaignSettings:
     acmi_runs: Sequence[str] = ()
     landing_group: Sequence[str] | None = None
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON dict of every field."""
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, raw: Mapping[str, Any]) -> CampaignSettings:
-        """Inverse of :meth:`to_dict`; missing fields take their defaults, unknown ones are
-        refused."""
-        return settings_from_dict(cls, raw, "campaign settings")
+    WHAT: ClassVar[str] = "campaign settings"  # how a refusal of its table names it
 
 
 def run_campaign(

@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import pandas as pd
 
@@ -44,7 +43,7 @@ from aftc_jsb.loop.outputs import RunResult
 from aftc_jsb.loop.runner import run
 from aftc_jsb.progress import progress
 from aftc_jsb.scenario.parse import Scenario
-from aftc_jsb.validate import positive, settings_from_dict
+from aftc_jsb.validate import SettingsRecord, positive
 
 DEFAULT_SCALES: tuple[float, ...] = (0.25, 0.5, 1.0, 2.0, 4.0)
 
@@ -69,7 +68,7 @@ class _Plan:
 
 
 @dataclass(frozen=True)
-class SweepSettings:
+class SweepSettings(SettingsRecord):
     """What :func:`compare` sweeps and writes.
 
     Parameters
@@ -99,15 +98,7 @@ class SweepSettings:
     threshold: float = THRESHOLD
     figures: bool = True
 
-    def to_dict(self) -> dict[str, Any]:
-        """Plain-JSON dict of every field."""
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_dict(cls, raw: Mapping[str, Any]) -> SweepSettings:
-        """Inverse of :meth:`to_dict`; missing fields take their defaults, unknown ones are
-        refused."""
-        return settings_from_dict(cls, raw, "sweep settings")
+    WHAT: ClassVar[str] = "sweep settings"  # how a refusal of its table names it
 
 
 def _plan(
