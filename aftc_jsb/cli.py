@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 from aftc_jsb import __version__, interrupts
 from aftc_jsb.atomic import prepare_output_dir, prepare_output_file
+from aftc_jsb.cli_experiments import add_experiment_parsers, print_ladder_rows
 from aftc_jsb.cli_learn import add_learn_parser
 from aftc_jsb.errors import AftcError, OutputError
 from aftc_jsb.sysid import DEFAULT_EPISODE_S
@@ -314,7 +315,7 @@ def _pipeline_ladder(scenario: Scenario, bundle: Any, out: Path) -> None:
     print(f"== realism ladder of {scenario.name} (rates {PIPELINE_LADDER_RATES})")
     result = run_ladder(scenario, PIPELINE_LADDER_RATES, bundle)
     paths = write_ladder(result, out)
-    _print_ladder_rows(result.rows)
+    print_ladder_rows(result.rows)
     rate = result.min_surviving_rate_hz
     print(f"slowest surviving rate on the sampled rung: {rate:.0f} Hz" if rate else
           "fails on the sampled rung even at 10 kHz")  # fmt: skip
@@ -339,97 +340,6 @@ def _prepare_pipeline_outputs(out: Path, bundle_dir: Path, scenarios: Sequence[S
     if scenarios:
         prepare_output_dir(out / f"ladder-{scenarios[0].name}", what="ladder folder")
         prepare_output_dir(out / PIPELINE_CARRIER, files=RUN_FILES)
-
-
-def _numbers(text: str, name: str) -> list[float]:
-    try:
-        return [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise AftcError(f"{name} must be comma-separated numbers, got {text!r}") from None
-
-
-def cmd_compare(args: argparse.Namespace) -> int:
-    """Sweep x(0) (and fault severity) on both plants; validity table and report.md."""
-    from aftc_jsb.experiments.compare import SweepSettings, compare
-
-    prepare_output_dir(args.out)
-    settings = SweepSettings(
-        scales=_numbers(args.scale, "--scale"),
-        fault_scales=None
-        if args.fault_scale is None
-        else _numbers(args.fault_scale, "--fault-scale"),
-        plant_models=args.model,
-        with_and_without_faults=not args.faults_only,
-        drift_baseline=not args.no_drift_baseline,
-        threshold=args.threshold,
-        figures=not args.no_figures,
-    )
-    overrides = None if args.duration is None else {"duration_s": args.duration}
-    result = compare(args.scenario, settings, out=args.out, overrides=overrides)
-    for (model, faults), env in result.envelopes.items():
-        env_r = result.envelopes_drift_removed.get((model, faults))
-        print(
-            f"{model:10s} {faults:12s} validity envelope (largest x(0) scale within "
-            f"{100 * result.threshold:g} % on every state): raw {env or 'none'}, "
-            f"drift removed {env_r or 'none'}"
-        )
-    print(f"report: {result.paths['report']}")
-    return 0
-
-
-def cmd_ladder(args: argparse.Namespace) -> int:
-    """The scenario on every rung of the realism ladder and rate; ladder.json, report.md."""
-    from aftc_jsb.experiments.ladder import run_ladder, write_ladder
-    from aftc_jsb.learning.bundle import ModelBundle
-    from aftc_jsb.scenario.parse import load_scenario
-
-    scenario = load_scenario(args.scenario)
-    rates = _numbers(args.rates, "--rates")
-    bundle = ModelBundle.open(args.models) if args.models else None
-    result = run_ladder(scenario, tuple(rates), bundle, find_min_rate=not args.no_min_rate)
-    paths = write_ladder(result, args.out)
-    _print_ladder_rows(result.rows)
-    rate = result.min_surviving_rate_hz
-    if not args.no_min_rate:
-        print(f"slowest surviving rate on the sampled rung: {rate:.0f} Hz" if rate else
-              "fails on the sampled rung even at 10 kHz")  # fmt: skip
-    print(f"report: {paths['report']}")
-    return 0
-
-
-def _print_ladder_rows(rows: list[dict[str, Any]]) -> None:
-    """One line per rung and rate: termination, k5_hat max, late alpha amplitude."""
-    for row in rows:
-        k5 = row["k5_hat_max"]
-        late = row["max_abs_x_last_half"].get("dalpha")
-        extra = "" if k5 is None else f"; k5_hat max {k5:.3g}"
-        extra += "" if late is None else f"; max |dalpha| in the 2nd half {late:.3g} deg"
-        print(f"{row['rung']:24s} {row['rate_hz']:6g} Hz  {row['termination']}{extra}")
-
-
-def cmd_campaign(args: argparse.Namespace) -> int:
-    """Expand a campaign spec into runs, execute them in parallel, collect one table."""
-    from aftc_jsb.experiments.campaign import CampaignSettings, run_campaign
-
-    prepare_output_dir(args.out)
-    settings = CampaignSettings(
-        workers=args.workers,
-        run_timeout_s=args.run_timeout,
-        progress=not args.quiet,
-        save_logs=args.save_logs,
-        acmi_runs=[r for r in (args.acmi or "").split(",") if r],
-    )
-    table = run_campaign(args.spec, args.out, settings, scheduler=args.scheduler)
-    failed = int((table["status"] != "ok").sum()) if "status" in table else 0
-    print(f"{len(table)} runs, {failed} failed; wrote {args.out}")
-    if failed:  # the table is written; the exit code says that rows failed
-        print(
-            f"aftc-jsb: error: {failed} of {len(table)} runs failed (their reasons: the error "
-            f"column of {Path(args.out) / 'summary.csv'})",
-            file=sys.stderr,
-        )
-        return 1
-    return 0
 
 
 def _add_identify_parser(sub: Any, common: argparse.ArgumentParser) -> None:
@@ -493,20 +403,6 @@ def _add_run_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     p.set_defaults(func=cmd_run)
 
 
-def _add_ladder_parser(sub: Any, common: argparse.ArgumentParser) -> None:
-    """The ``ladder`` subcommand: a scenario on every rung of the realism ladder."""
-    p = sub.add_parser(
-        "ladder", parents=[common],
-        help="a scenario on every rung of the realism ladder: ladder.json, report.md, figures",
-    )  # fmt: skip
-    p.add_argument("scenario", help="shipped scenario name or TOML path")
-    p.add_argument("--rates", default="120,240,480,960", help="frame rates, Hz")
-    p.add_argument("--no-min-rate", action="store_true", help="skip the slowest-rate bisection")
-    p.add_argument("--models", help="model bundle folder (default: the scenario's)")
-    p.add_argument("--out", required=True, help="output folder")
-    p.set_defaults(func=cmd_ladder)
-
-
 def _add_pipeline_parser(sub: Any, common: argparse.ArgumentParser) -> None:
     """The ``pipeline`` subcommand."""
     p = sub.add_parser(
@@ -568,40 +464,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     _add_run_parser(sub, common)
     _add_pipeline_parser(sub, common)
-    _add_ladder_parser(sub, common)
-
-    p = sub.add_parser(
-        "compare", parents=[common], help="linear vs 6-DOF over x(0) scales: validity report"
-    )
-    p.add_argument("scenario", help="shipped scenario name or TOML path")
-    p.add_argument("--scale", default="0.25,0.5,1,2,4", help="x(0) scales a (x0 -> a x0)")
-    p.add_argument("--fault-scale", default=None, help="fault severity factors (default: as is)")
-    p.add_argument("--model", default="identified", choices=("identified", "jacobian", "both"))
-    p.add_argument("--faults-only", action="store_true", help="skip the runs without faults")
-    p.add_argument("--duration", type=float, default=None, help="override duration_s, s")
-    p.add_argument("--threshold", type=float, default=0.10, help="validity threshold")
-    p.add_argument("--no-drift-baseline", action="store_true", help="skip the x(0) = 0 runs")
-    p.add_argument("--no-figures", action="store_true", help="tables and report only")
-    p.add_argument("--out", required=True, help="output folder")
-    p.set_defaults(func=cmd_compare)
-
-    p = sub.add_parser(
-        "campaign", parents=[common], help="fault campaign over a grid or random sample"
-    )
-    p.add_argument("spec", help="campaign spec TOML (e.g. data/campaigns/loss-severity.toml)")
-    p.add_argument("--out", required=True, help="output folder")
-    p.add_argument("--workers", type=int, default=None, help="local processes (default: cores)")
-    p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:port)")
-    p.add_argument("--save-logs", action="store_true", help="also keep every run's outputs")
-    p.add_argument("--acmi", default=None, help="RUN_ID[,RUN_ID...]: keep these runs' outputs "
-                   "with a Tacview flight.acmi")  # fmt: skip
-    p.add_argument(
-        "--run-timeout",
-        type=float,
-        default=None,
-        help="wall-clock limit per run, s (default: the spec's run_timeout_s, else 600)",
-    )
-    p.set_defaults(func=cmd_campaign)
+    add_experiment_parsers(sub, common)  # ladder, compare, campaign
 
     p = sub.add_parser(
         "check", parents=[common], help="validate a scenario file and print it resolved"
