@@ -1,4 +1,4 @@
-"""Issue 14 targets: episodic streams, structured identification and learned K_t on cvf.
+"""The identification targets: episodic streams, structured identification and learned K_t on cvf.
 
 Prints, for 120 s of data as one flight and as episodes of 10, 20 and 30 s (each from the
 restored trim point with its own seed and unexcited twin): the identified short-period,

@@ -1,4 +1,4 @@
-"""Off-policy learning of K_t from streams logged on the JSBSim 6-DOF of ``cvf`` (issue 4).
+"""Off-policy learning of K_t from streams logged on the JSBSim 6-DOF of ``cvf``.
 
 Run: python benchmarks/bench_learning_6dof.py [--quick] [--seeds N] [--jobs J] [--altitude FT]
 

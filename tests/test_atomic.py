@@ -26,7 +26,7 @@ def test_existing_file_survives_a_failed_rewrite(tmp_path) -> None:
     assert target.read_text().strip().endswith("}") and '"v": 1' in target.read_text()
 
 
-# --- output paths checked before the work (issue 12, item 8) ---------------------------------
+# --- output paths checked before the work ---------------------------------
 
 import os  # noqa: E402
 import subprocess  # noqa: E402

@@ -98,7 +98,7 @@ def test_run_with_a_law_from_a_file(tmp_path, shipped_bundle) -> None:
     assert bad.returncode == 2 and "no callable 'missing'" in bad.stderr
 
 
-# --- output paths are checked before any work (issue 12, item 8) -----------------------------
+# --- output paths are checked before any work -----------------------------
 
 
 def _out_cases(tmp_path):

@@ -1,5 +1,5 @@
 """SIGINT and SIGTERM during a run: it stops at a frame boundary, writes its outputs (as one set)
-with termination "interrupted by SIG...", and the CLI exits 130 / 143 (issue 12, item 10)."""
+with termination "interrupted by SIG...", and the CLI exits 130 / 143."""
 
 from __future__ import annotations
 

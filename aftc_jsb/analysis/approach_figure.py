@@ -1,4 +1,4 @@
-"""The final approach seen from the side, relative to the deck (issue 16).
+"""The final approach seen from the side, relative to the deck.
 
 Two panels, x (ft from the ramp) against z (ft above the mean deck): the whole approach and a
 zoom of the last few hundred feet. Drawn: the stabilised glide slope through the intended

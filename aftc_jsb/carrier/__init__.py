@@ -1,4 +1,4 @@
-"""The carrier approach (issue 16): the ship and the glide path it defines, the carrier air
+"""The carrier approach: the ship and the glide path it defines, the carrier air
 wake (MIL-F-8785C 3.7.3.4), touchdown detection and landing metrics.
 
 Stage: scenario -> closed loop. The ship lives in the project's own geometry (JSBSim's

@@ -1,4 +1,4 @@
-"""Touchdown detection, landing metrics and the outcome of a carrier approach (issue 16).
+"""Touchdown detection, landing metrics and the outcome of a carrier approach.
 
 Pure numpy (no JSBSim): the caller hands over per-frame arrays in the deck frame, x along the
 landing-area centreline, ft, forward from the ramp (the approaching aircraft has x < 0), and

@@ -1,4 +1,4 @@
-"""The ship and the glide path it defines (issue 16), in the project's own geometry.
+"""The ship and the glide path it defines, in the project's own geometry.
 
 JSBSim flies in still air over a flat sea; the ship is ours. Uniform wind moves the air mass
 and the ship alike, so the run is exact in the air-mass frame: there the ship steams along

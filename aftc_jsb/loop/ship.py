@@ -1,4 +1,4 @@
-"""The ship in the closed loop (issue 16): each frame, the hook and the deck from JSBSim's
+"""The ship in the closed loop: each frame, the hook and the deck from JSBSim's
 state (:func:`aftc_jsb.carrier.ship.carrier_state`), the stop at the deck, and the air wake
 (:mod:`aftc_jsb.carrier.airwake`) written into JSBSim's wind properties.
 

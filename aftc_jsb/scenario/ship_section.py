@@ -1,4 +1,4 @@
-"""The ``[ship]`` section of a scenario (issue 16): parsed into a :class:`Ship`, checked for a
+"""The ``[ship]`` section of a scenario: parsed into a :class:`Ship`, checked for a
 flyable approach, and the trim condition it implies (air-mass glide angle, start altitude)."""
 
 from __future__ import annotations

@@ -34,7 +34,7 @@ def test_a_figure_is_written_without_pyplot_state(tmp_path: Path) -> None:
     assert [p.name for p in tmp_path.iterdir()] == ["fig.png"]  # no temporary left
 
 
-# --- figures that do not mislead (issue 12, item 14) ---------------------------------------
+# --- figures that do not mislead ---------------------------------------
 
 import json  # noqa: E402
 import math  # noqa: E402

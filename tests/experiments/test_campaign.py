@@ -407,7 +407,7 @@ def test_a_worker_crash_fails_only_its_run(tmp_path: Path, monkeypatch: pytest.M
     assert df.loc[1, "error"] == "worker process died during this run"
 
 
-# --- wall-clock limits and SIGTERM (issue 12, item 11) ---------------------------------------
+# --- wall-clock limits and SIGTERM ---------------------------------------
 
 # base paper-fig-slow on the linear plant: 20 s runs take ~0.05 s, 3600 s runs ~4 s.
 SLOW: dict[str, Any] = {

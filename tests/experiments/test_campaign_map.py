@@ -1,4 +1,4 @@
-"""The paper's rate map (issue 15 item 1): the shipped spec parses into the intended grid (tied
+"""The paper's rate map: the shipped spec parses into the intended grid (tied
 r4 = r5, log-spaced values, both plants at 120 Hz), the tied and generated grid entries are
 validated, the chattering figure, and the heat maps drawn from a small table and from a 2 x 2
 subset run."""

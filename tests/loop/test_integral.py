@@ -1,4 +1,4 @@
-"""Integral action in the loop (issue 15, item 2c): the integrator of the compiled frame against
+"""Integral action in the loop: the integrator of the compiled frame against
 the reference classes, runs without it bit-identical to before, a constant matched disturbance
 with and without it, and its refusals."""
 

@@ -105,7 +105,7 @@ def test_vertical_cosine_gust_starts_when_asked() -> None:
     assert np.abs(gust[start:] - calm[start:]).max() > 0.5  # a 4 kt vertical gust: ~1 deg
 
 
-# --- turbulence seeds (issue 12, item 3) and settings that cannot act (item 4) -------------
+# --- turbulence seeds and settings that cannot act (item 4) -------------
 
 
 def test_small_seeds_give_different_turbulence_and_jsbsim_gets_seed_plus_one() -> None:

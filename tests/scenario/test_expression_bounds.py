@@ -1,4 +1,4 @@
-"""Bounds on scenario expressions (issue 12, item 7): every G(x), w(t) and gamma(t) parses in
+"""Bounds on scenario expressions: every G(x), w(t) and gamma(t) parses in
 well under 100 ms into an expression or one line of refusal, and ``check`` and ``run`` agree.
 
 Before the bounds, ``9**9**9`` and ``1e308*10`` were accepted (inf at every frame), 5,000

@@ -277,7 +277,7 @@ def test_check_cli_exit_codes(tmp_path) -> None:
     assert ok.returncode == 0 and '"paper-fig"' in ok.stdout
 
 
-# --- messages that name the real cause (issue 12, item 9) ----------------------------------
+# --- messages that name the real cause ----------------------------------
 
 
 def _stuck_fault(**keys: object) -> dict:
