@@ -479,9 +479,9 @@ def test_dask_times_out_a_run_and_goes_on(tmp_path: Path, monkeypatch: pytest.Mo
     pytest.importorskip("distributed", reason="dask.distributed not installed (extra 'cluster')")
     from distributed import LocalCluster
 
-    from aftc_jsb.experiments.campaign import backends as campaign
+    from aftc_jsb.experiments.campaign import dask_backend
 
-    monkeypatch.setattr(campaign, "DASK_START_GRACE_S", 0.3)
+    monkeypatch.setattr(dask_backend, "DASK_START_GRACE_S", 0.3)
     with LocalCluster(
         n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None
     ) as cluster:

@@ -19,7 +19,13 @@ import pytest
 from campaign_specs import write_spec
 from timed_cli import Timed, assert_one_line_refusal, timed_cli
 
-from aftc_jsb.experiments.campaign import CampaignSettings, backends, parse_spec, run_campaign
+from aftc_jsb.experiments.campaign import (
+    CampaignSettings,
+    backends,
+    dask_backend,
+    parse_spec,
+    run_campaign,
+)
 from aftc_jsb.experiments.campaign import run as campaign_run
 from aftc_jsb.experiments.campaign.run import CAMPAIGN_FILES
 
@@ -241,8 +247,8 @@ def test_a_real_scheduler_passes_the_probe() -> None:
     with LocalCluster(
         n_workers=0, processes=False, protocol="tcp://", host="127.0.0.1", dashboard_address=None
     ) as cluster:
-        backends.probe_scheduler(cluster.scheduler_address)
-        client, own = backends._dask_client(cluster.scheduler_address)
+        dask_backend.probe_scheduler(cluster.scheduler_address)
+        client, own = dask_backend._dask_client(cluster.scheduler_address)
         assert own and client.scheduler.address == cluster.scheduler_address
         client.close()
 

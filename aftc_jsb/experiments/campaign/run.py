@@ -22,9 +22,9 @@ from aftc_jsb.experiments.campaign.backends import (
     Task,
     default_start_method,
     one_line,
-    run_dask,
     run_pool,
 )
+from aftc_jsb.experiments.campaign.dask_backend import run_dask
 from aftc_jsb.experiments.campaign.heatmap import plot_maps
 from aftc_jsb.experiments.campaign.landing import (
     LANDING_FILES,
