@@ -1,13 +1,12 @@
 """The control-law interface and the built-in laws (users' own laws import from here).
 
-The declared public API, re-exported from :mod:`aftc_jsb.loop.law` (the package itself imports
-that module, never this one).
+The declared public API, re-exported from :mod:`aftc_jsb.loop.law` and
+:mod:`aftc_jsb.loop.adaptive` (the package itself imports those modules, never this one).
 """
 
+from aftc_jsb.loop.adaptive import AdaptiveLaw, AdaptiveSettings
 from aftc_jsb.loop.law import (
     DEFAULT_BOUND,
-    AdaptiveLaw,
-    AdaptiveSettings,
     ConstantGamma,
     ControlLaw,
     ExpGamma,

@@ -21,13 +21,14 @@ from aftc_jsb.carrier.approach import landing_of, linear_landing_of
 from aftc_jsb.carrier.ship import glide_path_of
 from aftc_jsb.errors import AftcError
 from aftc_jsb.learning.bundle import ModelBundle
+from aftc_jsb.loop.adaptive import AdaptiveLaw, AdaptiveSettings
 from aftc_jsb.loop.assemble import LoopSpec, build_loop
 from aftc_jsb.loop.bound import gain_bound, gain_bound_actuators, lagged_delayed_loop, loop_model
 from aftc_jsb.loop.budget import check_run_budget
 from aftc_jsb.loop.closed_loop import ClosedLoop
 from aftc_jsb.loop.continuous import ATOL, RTOL, ContinuousPlant
 from aftc_jsb.loop.continuous import METHOD as CONTINUOUS_METHOD
-from aftc_jsb.loop.law import AdaptiveLaw, AdaptiveSettings, ControlLaw, LqrLaw, NoControl
+from aftc_jsb.loop.law import ControlLaw, LqrLaw, NoControl
 from aftc_jsb.loop.layout import PLANT_LINEAR
 from aftc_jsb.loop.outputs import PLANTS, RunLog, RunResult, fault_onset
 from aftc_jsb.loop.rungs import CONTINUOUS, SAMPLED, check_rate, same_rate

@@ -13,8 +13,8 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm, solve_continuous_are
 
 from aftc_jsb.errors import AftcError
+from aftc_jsb.loop.adaptive import AdaptiveLaw
 from aftc_jsb.loop.law import (
-    AdaptiveLaw,
     ConstantGamma,
     ControlLaw,
     ExpGamma,
