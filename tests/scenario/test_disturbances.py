@@ -171,7 +171,7 @@ def test_the_path_band_and_jsbsim_intensity_by_altitude() -> None:
 
 
 def test_the_shipped_turbulence_campaign_varies_what_acts() -> None:
-    from aftc_jsb.experiments.campaign.spec import expand, load_spec
+    from aftc_jsb.experiments.campaign import expand, load_spec
 
     spec = load_spec(scenarios_dir().parent / "campaigns" / "turbulence-seeds.toml")
     runs = expand(spec)

@@ -70,6 +70,7 @@ from aftc_jsb.experiments.campaign.backends import (
     limit_blas_threads,
     warm_up,
 )
+from aftc_jsb.experiments.campaign.expand import expand, sample_random
 from aftc_jsb.experiments.campaign.heatmap import (
     RegionCriteria,
     classify,
@@ -78,17 +79,15 @@ from aftc_jsb.experiments.campaign.heatmap import (
     region_summary,
 )
 from aftc_jsb.experiments.campaign.keypaths import format_key_path, parse_key_path
+from aftc_jsb.experiments.campaign.plot_spec import PlotSettings
 from aftc_jsb.experiments.campaign.plots import default_metric, plot_campaign
 from aftc_jsb.experiments.campaign.run import CampaignSettings, RunProgress, run_campaign
 from aftc_jsb.experiments.campaign.spec import (
     CampaignSpec,
     Distribution,
-    PlotSettings,
     RunSpec,
-    expand,
     load_spec,
     parse_spec,
-    sample_random,
 )
 from aftc_jsb.experiments.campaign.table import (
     build_table,

@@ -25,6 +25,7 @@ from aftc_jsb.experiments.campaign.backends import (
     run_pool,
 )
 from aftc_jsb.experiments.campaign.dask_backend import run_dask
+from aftc_jsb.experiments.campaign.expand import expand
 from aftc_jsb.experiments.campaign.heatmap import plot_maps
 from aftc_jsb.experiments.campaign.landing import (
     LANDING_FILES,
@@ -38,7 +39,6 @@ from aftc_jsb.experiments.campaign.spec import (
     PLANT_CHOICES,
     CampaignSpec,
     RunSpec,
-    expand,
     read_spec_file,
 )
 from aftc_jsb.experiments.campaign.table import build_table, has_ship

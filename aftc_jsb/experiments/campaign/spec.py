@@ -4,11 +4,9 @@ into runs (grid product x seeded random samples). See :mod:`aftc_jsb.experiments
 from __future__ import annotations
 
 import copy
-import itertools
 import math
 import os
 import re
-import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -26,7 +24,7 @@ from aftc_jsb.experiments.campaign.keypaths import (
     parse_key_path,
     value_kind,
 )
-from aftc_jsb.experiments.campaign.table import metric_columns
+from aftc_jsb.experiments.campaign.plot_spec import PlotSettings, parse_plot
 from aftc_jsb.toml_limits import check_toml_tree, read_toml_bounded
 from aftc_jsb.validate import check_keys, finite, integer, positive
 
@@ -45,8 +43,6 @@ SPEC_KEYS = (
     "plot",
     "landing",  # read by aftc_jsb.experiments.campaign.landing (the carrier outcome table)
 )
-PLOT_KEYS = ("metric", "x", "y", "maps")
-MAP_SPECIAL_PANELS = ("termination", "region")  # map panels that are not metric columns
 DISTRIBUTIONS = ("uniform", "normal", "integers", "choice")
 GENERATORS = ("logspace", "linspace")  # grid values from [lo, hi, n]
 MAX_RUNS = 100_000
@@ -72,16 +68,6 @@ class Distribution:
         if self.kind == "integers":
             return [int(v) for v in rng.integers(self.args[0], self.args[1] + 1, n)]
         return [copy.deepcopy(self.args[i]) for i in rng.integers(0, len(self.args), n)]
-
-
-@dataclass(frozen=True)
-class PlotSettings:
-    """What ``campaign.png`` shows (defaults chosen from the spec when None)."""
-
-    metric: str | None = None
-    x: str | None = None
-    y: str | None = None
-    maps: tuple[str, ...] = ()  # heat-map panels per plant (map_<plant>.png; heatmap.py)
 
 
 @dataclass(frozen=True)
@@ -233,7 +219,7 @@ def parse_spec(raw: dict[str, Any], source: str | Path | None = None) -> Campaig
     )
     if spec.size > MAX_RUNS:
         raise AftcError(f"{where}: {spec.size} runs is more than the limit of {MAX_RUNS}")
-    return replace(spec, plot=_parse_plot(_table(raw, "plot", fail), spec, where, fail))
+    return replace(spec, plot=parse_plot(_table(raw, "plot", fail), spec, where, fail))
 
 
 def planned_runs(grid: dict[str, Any], random: dict[str, Any]) -> dict[str, int]:
@@ -551,83 +537,3 @@ def _check_overlaps(steps: dict[str, tuple[Steps, ...]], fail: Fail) -> None:
             if long_[: len(short)] == short:
                 what = f'"{format_key_path(b)}" of "{kb}"' if kb == ka else f'"{kb}"'
                 raise fail(what, f'overlaps parameter "{ka}" (set the same value twice)')
-
-
-def _parse_plot(table: dict[str, Any], spec: CampaignSpec, where: str, fail: Fail) -> PlotSettings:
-    check_keys(f"{where}: plot", table, PLOT_KEYS)
-    for key in ("metric", "x", "y"):
-        if key in table and not isinstance(table[key], str):
-            raise fail(f"plot.{key}", f"expected a string, got {table[key]!r}")
-    for key in ("x", "y"):
-        if key in table and table[key] not in spec.parameters:
-            raise fail(
-                f"plot.{key}",
-                f"{table[key]!r} is not a varied parameter ({', '.join(spec.parameters)})",
-            )
-    metric = table.get("metric")
-    if metric is not None:
-        allowed = set(metric_columns(spec.plants, spec.input_names())) - {
-            f"{p}.termination" for p in spec.plants
-        }
-        if metric not in allowed:
-            example = f"{spec.plants[0]}.final_norm, {spec.plants[0]}.dh.rms_after_fault"
-            raise fail("plot.metric", f"unknown metric {metric!r} (e.g. {example})")
-    maps = _parse_maps(table, spec, fail)
-    return PlotSettings(metric=metric, x=table.get("x"), y=table.get("y"), maps=maps)
-
-
-def _parse_maps(table: dict[str, Any], spec: CampaignSpec, fail: Fail) -> tuple[str, ...]:
-    """``plot.maps``: heat-map panels, ``termination``, ``region`` or per-plant metrics
-    without the plant (``dh.rms_after_fault``); ``true`` for the default panels."""
-    from aftc_jsb.experiments.campaign.heatmap import DEFAULT_PANELS
-
-    maps = table.get("maps", [])
-    if maps is True:
-        maps = list(DEFAULT_PANELS)
-    if maps is False:
-        maps = []
-    if not isinstance(maps, list) or not all(isinstance(m, str) for m in maps):
-        raise fail("plot.maps", f"expected true or a list of panel names, got {maps!r}")
-    if maps and len([k for k in spec.grid]) < 2:
-        raise fail("plot.maps", "a heat map needs two [grid] parameters")
-    columns = set(metric_columns(spec.plants, spec.input_names()))
-    for panel in maps:
-        known = panel in MAP_SPECIAL_PANELS or all(f"{p}.{panel}" in columns for p in spec.plants)
-        if not known:
-            example = "termination, region, dh.rms_after_fault, de.chatter_reversals_per_s"
-            raise fail("plot.maps", f"unknown panel {panel!r} (e.g. {example})")
-    return tuple(maps)
-
-
-# ---------------------------------------------------------------------------------------------
-# expansion
-
-
-def sample_random(spec: CampaignSpec) -> list[dict[str, Any]]:
-    """The ``n`` random samples; each parameter has its own stream seeded by (seed, key path)."""
-    if not spec.random:
-        return [{}]
-    columns = {}
-    for key, dist in spec.random.items():
-        rng = np.random.default_rng([spec.seed, zlib.crc32(key.encode("utf-8"))])
-        columns[key] = dist.sample(rng, spec.n_random)
-    return [{k: v[i] for k, v in columns.items()} for i in range(spec.n_random)]
-
-
-def expand(spec: CampaignSpec) -> list[RunSpec]:
-    """Every run of the campaign, in a deterministic order (grid product x random samples)."""
-    points = list(itertools.product(*spec.grid.values())) if spec.grid else [()]
-    samples = sample_random(spec)
-    total = len(points) * len(samples)
-    width = max(4, len(str(total - 1)))
-    runs: list[RunSpec] = []
-    for point, sample in itertools.product(points, samples):
-        run_id = f"r{len(runs):0{width}d}"
-        params = {**dict(zip(spec.grid, point, strict=True)), **sample}
-        raw = copy.deepcopy(spec.base_raw)
-        for key, value in params.items():
-            for path in spec.steps[key]:
-                assign(raw, path, copy.deepcopy(value))
-        raw["name"] = f"{spec.name}.{run_id}"
-        runs.append(RunSpec(run_id, params, raw))
-    return runs
